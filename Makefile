@@ -1,0 +1,39 @@
+# ptpb - quick start: `make demo`, then `make test`.
+BUILD ?= build
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+DEMO_SCENE ?= scenes/cornell_fog.json
+DEMO_OUT ?= out/demo
+
+.PHONY: all deps build demo test test-sanitize bench clean
+
+all: build
+
+deps:
+	@tools/deps.sh
+
+$(BUILD)/Makefile: CMakeLists.txt
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD)/Makefile
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	$(BUILD)/ptpb render $(DEMO_SCENE) -o $(DEMO_OUT)
+	@echo
+	@echo "Demo done. PNG frames:   $(DEMO_OUT)/frames/"
+	@echo "           steady image: $(DEMO_OUT)/steady.png"
+	@echo "           cube (NumPy): $(DEMO_OUT)/transient.npy"
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-sanitize: deps
+	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
+	cmake --build build-sanitize -j $(JOBS)
+	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	bench/run.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD) build-sanitize

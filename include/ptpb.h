@@ -1,0 +1,100 @@
+/* ptpb.h - the public API of libptpb, a renderer of time-resolved (transient) light
+ * transport in participating media.
+ *
+ * Units: lengths in metres, times in nanoseconds (c = 0.299792458 m/ns), coefficients
+ * per metre, radiance in W / (sr m^2). Handles are opaque. Every fallible call returns a
+ * ptpb_status; the first error's message (file, line, JSON path) is kept per thread and
+ * read with ptpb_error_message(). Nothing here is thread safe on one handle unless said.
+ */
+#ifndef PTPB_H
+#define PTPB_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define PTPB_VERSION "0.1.0"
+#define PTPB_SPEED_OF_LIGHT_M_PER_NS 0.299792458
+
+typedef enum ptpb_status {
+    PTPB_OK = 0,
+    PTPB_ERR_IO,          /* a file could not be read or written */
+    PTPB_ERR_SYNTAX,      /* malformed JSON */
+    PTPB_ERR_SCENE,       /* a scene that parses but means nothing valid */
+    PTPB_ERR_ARGUMENT,    /* a bad option or argument */
+    PTPB_ERR_MEMORY,      /* out of memory, or above the memory limit */
+    PTPB_ERR_INTERNAL     /* a library failure (Embree, OpenEXR, ...) */
+} ptpb_status;
+
+typedef struct ptpb_scene ptpb_scene;
+typedef struct ptpb_film ptpb_film;
+
+/* The message of the first error since the last ptpb_error_clear() on this thread
+ * ("" if none). The pointer stays valid until the next error or clear. */
+const char *ptpb_error_message(void);
+void ptpb_error_clear(void);
+
+/* Load a scene file. overrides: n strings "key.path=value" (value parsed as JSON, else
+ * taken as a string) applied to the JSON tree before it is interpreted; may be NULL.
+ * Warnings (unknown keys) go to warn_stream (NULL = stderr). On success *out owns the
+ * scene; release it with ptpb_scene_destroy. */
+ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int n_overrides,
+                            FILE *warn_stream, ptpb_scene **out);
+void ptpb_scene_destroy(ptpb_scene *scene);
+
+/* Print a human-readable summary of the scene (objects, settings, film memory). */
+void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream);
+
+/* Bytes the film of this scene needs (transient cube + steady image + counters). */
+size_t ptpb_scene_film_bytes(const ptpb_scene *scene);
+
+typedef struct ptpb_render_options {
+    int threads;                 /* 0 = the scene's renderer.threads, else all cores */
+    int seed_set;                /* nonzero: seed overrides renderer.seed */
+    uint64_t seed;
+    double memory_limit_bytes;   /* 0 = default: half of physical memory */
+    int progress;                /* nonzero: progress bar with rate and ETA on stderr */
+    volatile int *interrupt;     /* set to nonzero (e.g. from SIGINT) to stop early */
+} ptpb_render_options;
+
+void ptpb_render_options_default(ptpb_render_options *opts);
+
+/* Render the scene with its integrator. On success *out owns the film (release with
+ * ptpb_film_destroy). An interrupted or timed-out render still succeeds, with what was
+ * accumulated; ptpb_film_interrupted() tells. */
+ptpb_status ptpb_render(ptpb_scene *scene, const ptpb_render_options *opts, ptpb_film **out);
+void ptpb_film_destroy(ptpb_film *film);
+
+/* Film access. Data layout: float32, shape (H, W, T, 3), C order; a bin holds the
+ * pixel's radiance integrated over the bin's duration (W sr^-1 m^-2 ns). steady: double,
+ * (H, W, 3), radiance integrated over all times (for a pulse: the steady-state image). */
+void ptpb_film_dims(const ptpb_film *film, int *width, int *height, int *bins);
+const float *ptpb_film_data(const ptpb_film *film);
+const double *ptpb_film_steady(const ptpb_film *film);
+void ptpb_film_time_axis(const ptpb_film *film, double *t_min_ns, double *t_max_ns);
+int ptpb_film_interrupted(const ptpb_film *film);
+double ptpb_film_wall_seconds(const ptpb_film *film);
+uint64_t ptpb_film_samples(const ptpb_film *film); /* camera samples per pixel (mean) */
+
+typedef struct ptpb_output_options {
+    double exposure_ev;    /* added to the automatic exposure of the PNGs */
+    int auto_exposure;     /* nonzero (default): scale PNGs so the 99.5th percentile is 1 */
+    int frames_every;      /* write every k-th bin into frames/ (default 1; 0 = none) */
+    const char *command_line; /* recorded in meta.json; may be NULL */
+} ptpb_output_options;
+
+void ptpb_output_options_default(ptpb_output_options *opts);
+
+/* Write transient.npy, steady.exr, steady.png, frames/ and meta.json into dir (created
+ * if missing). Each file is written under a temporary name and renamed. */
+ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene,
+                               const ptpb_output_options *opts, const char *dir);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,44 @@
+/* status.c - per-thread first-error message and warnings. */
+#include "core/status.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+static _Thread_local char message[2048];
+static _Thread_local int pending;
+static FILE *warn_stream;
+
+ptpb_status error_set(ptpb_status status, const char *fmt, ...)
+{
+    if (pending)
+        return status;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    pending = 1;
+    return status;
+}
+
+int error_pending(void) { return pending; }
+
+const char *ptpb_error_message(void) { return pending ? message : ""; }
+
+void ptpb_error_clear(void)
+{
+    pending = 0;
+    message[0] = 0;
+}
+
+void warn_set_stream(FILE *stream) { warn_stream = stream; }
+
+void warn(const char *fmt, ...)
+{
+    FILE *f = warn_stream ? warn_stream : stderr;
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("ptpb: warning: ", f);
+    vfprintf(f, fmt, ap);
+    fputc('\n', f);
+    va_end(ap);
+}

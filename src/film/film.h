@@ -1,0 +1,59 @@
+/* film.h - the transient film: W x H pixels x T time bins x RGB (float32, layout
+ * (H, W, T, 3), C order) plus a double-precision steady image and per-pixel sample
+ * counts. A bin holds the pixel's radiance integrated over the bin's duration
+ * (W sr^-1 m^-2 ns); the steady image holds the radiance integrated over all times.
+ * During rendering both hold sums over samples; film_finish divides by the counts.
+ *
+ * Emission profiles are applied at deposit time, exactly: a pulse lands in the bin of its
+ * arrival time, a Gaussian is spread by the integral of the Gaussian over each bin, a
+ * continuous source fills every bin after its arrival with the bin's covered duration.
+ * Thread safety: a pixel must be written by one thread at a time. */
+#ifndef PTPB_FILM_FILM_H
+#define PTPB_FILM_FILM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/spectrum.h"
+#include "ptpb.h"
+
+struct emission_profile;
+
+struct transient_settings {
+    int enabled;          /* 0: steady-state render, one bin holding all times */
+    double t_min_ns, t_max_ns;
+    int bins;
+    int unwarp;           /* leave out the camera subpath's time */
+};
+
+struct ptpb_film {
+    int width, height, bins;
+    int windowed;          /* 1: bins cover [t_min, t_max); 0: one bin, all times */
+    double t_min_ns, t_max_ns, bin_ns;
+    int unwarp;
+    float *data;           /* H * W * T * 3 */
+    double *steady;        /* H * W * 3 */
+    uint32_t *samples;     /* H * W camera samples taken */
+    int interrupted;       /* 1 if stopped by Ctrl-C or the timeout */
+    int finished;          /* 1 after film_finish */
+    double wall_s;
+    uint64_t seed;
+    int threads;
+    double in_window_fraction; /* sum of bins / steady, over the whole image */
+};
+
+size_t film_bytes(int width, int height, int bins);
+ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out);
+
+/* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
+ * sensor at t_ns for a pulse emitted at 0; the profile shifts and shapes it. */
+void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p);
+/* Divide sums by the sample counts (idempotent). */
+void film_finish(struct ptpb_film *f);
+
+static inline float *film_pixel_bins(struct ptpb_film *f, int px, int py)
+{
+    return f->data + ((size_t)py * f->width + px) * (size_t)f->bins * 3;
+}
+
+#endif

@@ -1,0 +1,30 @@
+/* writers.h - image and array writers: NumPy .npy (format 1.0, float32, C order),
+ * OpenEXR through OpenEXRCore (RGB float32), PNG through libpng (8-bit sRGB), and the
+ * tone mapping used for PNGs. Every writer writes to "<path>.tmp-<pid>" and renames it
+ * to path on success, so no half-written file is ever left under the final name. */
+#ifndef PTPB_FILM_WRITERS_H
+#define PTPB_FILM_WRITERS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ptpb.h"
+
+ptpb_status npy_write_f32(const char *path, const float *data, int ndim, const size_t *shape);
+/* Read back a float32 .npy (for tests and tools); *data malloc'ed, caller frees. */
+ptpb_status npy_read_f32(const char *path, float **data, int *ndim, size_t shape[8]);
+/* rgb: interleaved float32, w * h * 3, row 0 at the top. */
+ptpb_status exr_write_rgb(const char *path, const float *rgb, int w, int h);
+ptpb_status png_write_rgb8(const char *path, const uint8_t *rgb, int w, int h);
+
+/* Scale so that the given percentile (e.g. 0.995) of the channel maxima of the non-zero
+ * pixels maps to 1; returns 1 if all are zero. n_pixels pixels of 3 floats, with stride
+ * `stride` floats between consecutive pixels' first channel. */
+double tonemap_auto_scale(const float *rgb, size_t n_pixels, size_t stride, double percentile);
+/* Linear -> sRGB 8-bit with scale (exposure), clamped. */
+void tonemap_srgb8(const float *rgb, size_t n_pixels, size_t stride, double scale, uint8_t *out);
+
+/* Write a whole text buffer atomically (temporary name + rename). */
+ptpb_status file_write_atomic(const char *path, const void *data, size_t size);
+
+#endif

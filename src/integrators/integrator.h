@@ -1,0 +1,49 @@
+/* integrator.h - the integrator registry: each method is a const table entry with a
+ * render function; the driver (render.c) owns threads, passes, progress, interruption
+ * and the film. Adding a method touches its file and one line in registry.c. */
+#ifndef PTPB_INTEGRATORS_INTEGRATOR_H
+#define PTPB_INTEGRATORS_INTEGRATOR_H
+
+#include "ptpb.h"
+
+struct ptpb_scene;
+struct ptpb_film;
+
+/* What the driver hands an integrator. */
+struct render_context {
+    int threads;
+    uint64_t seed;
+    volatile int *interrupt;   /* may be NULL */
+    int progress;              /* draw a progress bar */
+    double deadline;           /* monotonic seconds; 0 = none */
+};
+
+struct integrator_desc {
+    const char *name;
+    const char *summary;
+    /* Render into film (sums + sample counts; the driver calls film_finish). Sets
+     * film->interrupted when stopped early. */
+    ptpb_status (*render)(struct ptpb_scene *scene, struct ptpb_film *film,
+                          const struct render_context *ctx);
+};
+
+const struct integrator_desc *integrator_find(const char *name);
+/* NULL-terminated list, for help and error messages. */
+const struct integrator_desc *const *integrator_list(void);
+
+/* Shared by the integrators: 1 if the render should stop now (interrupt or timeout). */
+int render_should_stop(const struct render_context *ctx);
+double render_now_seconds(void);
+
+/* A progress bar on stderr: rate and ETA. work units are arbitrary (samples, paths). */
+struct progress {
+    double start_s, last_draw_s;
+    double total;
+    const char *unit;
+    int enabled;
+};
+void progress_begin(struct progress *p, double total, const char *unit, int enabled);
+void progress_update(struct progress *p, double done);
+void progress_end(struct progress *p, double done);
+
+#endif

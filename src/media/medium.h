@@ -1,0 +1,58 @@
+/* medium.h - homogeneous participating media with RGB coefficients, phase functions
+ * (isotropic, Henyey-Greenstein) and optional scattering delays.
+ *
+ * Free-flight sampling with chromatic coefficients picks a colour channel uniformly and
+ * samples the distance from its sigma_t; the pdf is the average over channels (one-sample
+ * spectral MIS), so weights stay bounded. Units: coefficients per metre, distances metres. */
+#ifndef PTPB_MEDIA_MEDIUM_H
+#define PTPB_MEDIA_MEDIUM_H
+
+#include "core/rng.h"
+#include "core/spectrum.h"
+#include "core/vec.h"
+
+enum phase_type { PHASE_ISOTROPIC, PHASE_HG };
+
+struct phase {
+    enum phase_type type;
+    double g; /* HG anisotropy in (-1, 1) */
+};
+
+enum delay_type { DELAY_NONE, DELAY_EXPONENTIAL };
+
+struct delay {
+    enum delay_type type;
+    double mean_ns; /* mean of the exponential delay, ns */
+};
+
+struct medium {
+    char name[64];
+    rgb sigma_s, sigma_a, sigma_t; /* per metre, density already applied */
+    struct phase phase;
+    double ior;                    /* light travels at c / ior inside */
+    struct delay delay;            /* scattering delay (photon methods) */
+};
+
+/* Phase function value for light arriving along wi (direction of travel) and leaving
+ * along wo (direction of travel); cos_theta = dot(wi, wo). Per steradian. */
+double phase_eval(const struct phase *p, double cos_theta);
+/* Sample an outgoing direction of travel given the incoming direction of travel wi;
+ * returns the direction, *pdf = phase_eval (the sampling is exact). */
+vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf);
+
+/* Outcome of free-flight sampling along a segment of length tmax (may be INFINITY). */
+struct medium_sample {
+    int scattered;  /* 1: a scattering event at distance t < tmax */
+    double t;       /* distance travelled (t < tmax if scattered, else tmax) */
+    rgb weight;     /* tr(t) * sigma_s / pdf(t) if scattered, else tr(tmax) / P(pass) */
+};
+
+void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct medium_sample *out);
+/* Density of a scattering event at distance t under medium_sample_distance (per metre). */
+double medium_distance_pdf(const struct medium *m, double t);
+/* Transmittance over distance d. */
+rgb medium_transmittance(const struct medium *m, double d);
+/* Sampled scattering delay (ns); 0 when the medium has none. */
+double medium_sample_delay_ns(const struct medium *m, rng *r);
+
+#endif

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# deps.sh - make sure the Debian packages ptpb builds and tests with are installed.
+# As root: installs what is missing with apt-get. Otherwise: prints the one apt-get line
+# needed and fails. Usage: tools/deps.sh [extra-package ...]
+set -eu
+pkgs="build-essential cmake pkg-config libembree-dev libcjson-dev libopenexr-dev libassimp-dev libpng-dev python3 python3-numpy $*"
+missing=""
+for p in $pkgs; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing="$missing $p"
+  fi
+done
+[ -z "$missing" ] && exit 0
+if [ "$(id -u)" != 0 ]; then
+  echo "ptpb needs these Debian packages; install them with:" >&2
+  echo "  sudo apt-get install -y$missing" >&2
+  exit 1
+fi
+echo "ptpb: installing Debian packages:$missing" >&2
+export DEBIAN_FRONTEND=noninteractive
+if ! apt-get install -y -q --no-install-recommends $missing; then
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends $missing
+fi
