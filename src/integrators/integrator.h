@@ -21,6 +21,9 @@ struct render_context {
 struct integrator_desc {
     const char *name;
     const char *summary;
+    /* NULL-terminated keys of the "integrator" object this method reads beyond the common
+     * ones (type, max_bounces, rr_depth); the loader warns about any other key. */
+    const char *const *keys;
     /* Render into film (sums + sample counts; the driver calls film_finish). Sets
      * film->interrupted when stopped early. */
     ptpb_status (*render)(struct ptpb_scene *scene, struct ptpb_film *film,
