@@ -58,6 +58,7 @@ typedef struct ptpb_render_options {
     uint64_t seed;
     double memory_limit_bytes;   /* 0 = default: half of physical memory */
     int progress;                /* nonzero: progress bar with rate and ETA on stderr */
+    int quiet;                   /* nonzero: print nothing (film memory, summary) */
     volatile int *interrupt;     /* set to nonzero (e.g. from SIGINT) to stop early */
 } ptpb_render_options;
 

@@ -30,6 +30,7 @@ struct bsdf_sample {
     double pdf;    /* solid-angle pdf (0 marks a delta lobe) */
     int delta;     /* 1 if specular */
     int transmit;  /* 1 if wi crosses to the other side of the surface */
+    double radiance_scale; /* (eta_wo / eta_wi)^2 included in weight (refraction), else 1 */
 };
 
 /* Returns 0 if no direction could be sampled (e.g. lambert seen from below). */

@@ -1,0 +1,171 @@
+/* film.c - the transient film: creation, deposits with exact emission profiles, and the
+ * final division by sample counts. Bin j covers [t_min + j dt, t_min + (j + 1) dt). */
+#include "film/film.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#include "core/status.h"
+#include "lights/light.h"
+
+size_t film_bytes(int width, int height, int bins)
+{
+    size_t px = (size_t)width * (size_t)height;
+    return px * (size_t)bins * 3 * sizeof(float) + px * 3 * sizeof(double) + px * sizeof(uint32_t);
+}
+
+ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out)
+{
+    struct ptpb_film *f = calloc(1, sizeof *f);
+    if (!f)
+        return error_set(PTPB_ERR_MEMORY, "out of memory allocating the film");
+    f->width = width;
+    f->height = height;
+    f->windowed = ts->enabled;
+    f->bins = ts->enabled ? ts->bins : 1;
+    f->t_min_ns = ts->enabled ? ts->t_min_ns : 0.0;
+    f->t_max_ns = ts->enabled ? ts->t_max_ns : INFINITY;
+    f->bin_ns = ts->enabled ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : INFINITY;
+    f->unwarp = ts->unwarp;
+    size_t px = (size_t)width * (size_t)height;
+    f->data = calloc(px * (size_t)f->bins * 3, sizeof(float));
+    f->steady = calloc(px * 3, sizeof(double));
+    f->samples = calloc(px, sizeof(uint32_t));
+    if (!f->data || !f->steady || !f->samples) {
+        int bins = f->bins;
+        ptpb_film_destroy(f);
+        return error_set(PTPB_ERR_MEMORY, "out of memory allocating a %d x %d x %d film", width, height, bins);
+    }
+    *out = f;
+    return PTPB_OK;
+}
+
+void ptpb_film_destroy(struct ptpb_film *f)
+{
+    if (!f)
+        return;
+    free(f->data);
+    free(f->steady);
+    free(f->samples);
+    free(f);
+}
+
+static inline void add_bin(float *bins, int j, rgb v, double w)
+{
+    bins[3 * j + 0] += (float)(v.r * w);
+    bins[3 * j + 1] += (float)(v.g * w);
+    bins[3 * j + 2] += (float)(v.b * w);
+}
+
+static double normal_cdf(double x) { return 0.5 * erfc(-x * 0.70710678118654752440); }
+
+/* Gaussian pulse centred at c: each bin gets the Gaussian's integral over it. */
+static void deposit_gaussian(struct ptpb_film *f, float *bins, double c, double sigma, rgb v)
+{
+    double lo = c - 8.0 * sigma, hi = c + 8.0 * sigma;
+    int j0 = (int)floor((lo - f->t_min_ns) / f->bin_ns), j1 = (int)floor((hi - f->t_min_ns) / f->bin_ns);
+    if (j0 < 0)
+        j0 = 0;
+    if (j1 > f->bins - 1)
+        j1 = f->bins - 1;
+    double prev = normal_cdf((f->t_min_ns + j0 * f->bin_ns - c) / sigma);
+    for (int j = j0; j <= j1; j++) {
+        double next = normal_cdf((f->t_min_ns + (j + 1) * f->bin_ns - c) / sigma);
+        if (next > prev)
+            add_bin(bins, j, v, next - prev);
+        prev = next;
+    }
+}
+
+/* Source switched on at `on`: bin j gets the duration of [on, inf) inside it. */
+static void deposit_continuous(struct ptpb_film *f, float *bins, double on, rgb v)
+{
+    double x = (on - f->t_min_ns) / f->bin_ns;
+    int j0 = x <= 0 ? 0 : (int)floor(x);
+    for (int j = j0; j < f->bins; j++) {
+        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
+        double covered = b - fmax(a, on);
+        if (covered > 0)
+            add_bin(bins, j, v, fmin(covered, f->bin_ns));
+    }
+}
+
+void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p)
+{
+    size_t pix = (size_t)py * f->width + px;
+    double *st = f->steady + 3 * pix;
+    st[0] += v.r;
+    st[1] += v.g;
+    st[2] += v.b;
+    float *bins = f->data + pix * (size_t)f->bins * 3;
+    if (!f->windowed) {
+        add_bin(bins, 0, v, 1.0);
+        return;
+    }
+    double t = t_ns + p->t0_ns;
+    switch (p->type) {
+    case PROFILE_PULSE: {
+        double x = (t - f->t_min_ns) / f->bin_ns;
+        if (x >= 0 && x < f->bins)
+            add_bin(bins, (int)x, v, 1.0);
+        return;
+    }
+    case PROFILE_GAUSSIAN:
+        deposit_gaussian(f, bins, t, profile_sigma_ns(p), v);
+        return;
+    case PROFILE_CONTINUOUS:
+        deposit_continuous(f, bins, t, v);
+        return;
+    }
+}
+
+void film_finish(struct ptpb_film *f)
+{
+    if (f->finished)
+        return;
+    size_t px = (size_t)f->width * f->height, per = (size_t)f->bins * 3;
+    double sum_bins = 0, sum_steady = 0;
+    for (size_t i = 0; i < px; i++) {
+        double inv = f->samples[i] ? 1.0 / f->samples[i] : 0.0;
+        float *b = f->data + i * per;
+        for (size_t k = 0; k < per; k++) {
+            b[k] = (float)(b[k] * inv);
+            sum_bins += b[k];
+        }
+        for (int c = 0; c < 3; c++) {
+            f->steady[3 * i + c] *= inv;
+            sum_steady += f->steady[3 * i + c];
+        }
+    }
+    f->in_window_fraction = sum_steady > 0 ? sum_bins / sum_steady : 0.0;
+    f->finished = 1;
+}
+
+void ptpb_film_dims(const struct ptpb_film *f, int *width, int *height, int *bins)
+{
+    if (width)
+        *width = f->width;
+    if (height)
+        *height = f->height;
+    if (bins)
+        *bins = f->bins;
+}
+const float *ptpb_film_data(const struct ptpb_film *f) { return f->data; }
+const double *ptpb_film_steady(const struct ptpb_film *f) { return f->steady; }
+void ptpb_film_time_axis(const struct ptpb_film *f, double *t_min_ns, double *t_max_ns)
+{
+    if (t_min_ns)
+        *t_min_ns = f->t_min_ns;
+    if (t_max_ns)
+        *t_max_ns = f->t_max_ns;
+}
+int ptpb_film_interrupted(const struct ptpb_film *f) { return f->interrupted; }
+double ptpb_film_wall_seconds(const struct ptpb_film *f) { return f->wall_s; }
+uint64_t ptpb_film_samples(const struct ptpb_film *f)
+{
+    size_t px = (size_t)f->width * f->height;
+    uint64_t s = 0;
+    for (size_t i = 0; i < px; i++)
+        s += f->samples[i];
+    return px ? s / px : 0;
+}

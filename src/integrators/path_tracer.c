@@ -1,0 +1,360 @@
+/* path_tracer.c - "transient_path_tracer", the reference (unbiased) estimator.
+ *
+ * Volumetric path tracing from the camera. At every non-specular vertex (diffuse surface
+ * or medium scattering) next-event estimation samples one light, chosen by power:
+ * area lights are combined with BSDF/phase sampling by MIS (power heuristic). Along each
+ * medium segment, point and spot lights are also reached by equiangular sampling
+ * (Kulla and Fajardo 2012), combined by MIS with the free-flight vertex, which tames the
+ * 1/d^2 singularity of NEE near a point light in a medium. Russian roulette after
+ * rr_depth events. max_bounces counts scattering events (surface or medium; null
+ * boundaries do not count), so 1 = single scattering.
+ *
+ * Time: each path carries its optical path length (metres, sum of eta * length); a
+ * contribution arrives at t = opl / c (ns) after emission and is deposited into the bin
+ * of its time (histogram, no kernel); the light's emission profile is applied exactly by
+ * the film. With unwarp, the camera subpath's time up to the first non-specular vertex
+ * (or the light, seen directly or through specular chains) is left out: the frame shows
+ * when light reaches each point the camera sees.
+ *
+ * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
+ * disjoint between threads, so the image does not depend on the thread count. */
+#include <math.h>
+#include <omp.h>
+
+#include "core/rng.h"
+#include "core/sampling.h"
+#include "core/units.h"
+#include "integrators/integrator.h"
+#include "integrators/transport.h"
+#include "scene/scene.h"
+
+struct path {
+    vec3 o, d;
+    struct region reg;
+    rgb beta;
+    double opl;        /* camera -> current vertex, metres */
+    double opl_first;  /* camera -> first non-specular vertex (unwarp), metres */
+    int have_first;
+    int events;
+    int last_delta;    /* previous vertex was the camera or specular: no MIS */
+    double last_pdf;   /* solid-angle pdf of the direction sampled at that vertex */
+    vec3 last_vertex;  /* position of that vertex (for the light pdf of MIS) */
+};
+
+struct tracer {
+    const struct ptpb_scene *s;
+    struct ptpb_film *film;
+    int px, py;
+    rng *r;
+    int unwarp;
+    int max_bounces, rr_depth;
+};
+
+static void deposit(const struct tracer *t, const struct path *p, double opl_total, rgb v, const struct light *l)
+{
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    double opl = t->unwarp ? opl_total - p->opl_first : opl_total;
+    film_deposit(t->film, t->px, t->py, units_opl_to_ns(opl), v, &l->profile);
+}
+
+static void mark_first(struct path *p, double opl)
+{
+    if (!p->have_first) {
+        p->have_first = 1;
+        p->opl_first = opl;
+    }
+}
+
+/* Next-event estimation from a surface vertex x (normal n, towards the camera wo). */
+static void nee_surface(const struct tracer *t, const struct path *p, vec3 x, vec3 n, vec3 wo,
+                        const struct bsdf *b)
+{
+    const struct ptpb_scene *s = t->s;
+    double pmf;
+    int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
+    double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r), u3 = rng_uniform(t->r);
+    if (li < 0)
+        return;
+    const struct light *l = &s->lights[li];
+    struct light_sample ls;
+    if (!light_sample_from(l, s->shapes, x, u1, u2, u3, &ls))
+        return;
+    rgb f = rgb_scale(bsdf_eval(b, n, wo, ls.wi), fabs(v3_dot(ls.wi, n)));
+    if (rgb_is_black(f))
+        return;
+    rgb tr;
+    double opl_seg;
+    if (!transport_shadow(s, offset_origin(x, n, ls.wi), ls.wi, ls.dist, p->reg, &tr, &opl_seg))
+        return;
+    double w = ls.pdf_solid > 0 ? mis_power(ls.pdf_solid * pmf, bsdf_pdf(b, n, wo, ls.wi)) : 1.0;
+    rgb v = rgb_scale(rgb_mul(rgb_mul(p->beta, f), rgb_mul(ls.li, tr)), w / pmf);
+    deposit(t, p, p->opl + opl_seg, v, l);
+}
+
+/* Connect a medium point x (reached with weight beta, optical path opl) to light l.
+ * w_extra: the MIS weight of the technique that produced x. */
+static void connect_medium(const struct tracer *t, const struct path *p, const struct medium *m, vec3 x,
+                           rgb beta, double opl, int li, double pmf, const struct light_sample *ls,
+                           double w)
+{
+    const struct ptpb_scene *s = t->s;
+    double ph = phase_eval(&m->phase, v3_dot(p->d, ls->wi));
+    rgb tr;
+    double opl_seg;
+    if (!transport_shadow(s, x, ls->wi, ls->dist, p->reg, &tr, &opl_seg))
+        return;
+    rgb v = rgb_scale(rgb_mul(beta, rgb_mul(ls->li, tr)), ph * w / pmf);
+    deposit(t, p, opl + opl_seg, v, &s->lights[li]);
+}
+
+/* NEE from a free-flight scattering vertex at distance t_x along the segment (o, d, tmax). */
+static void nee_medium(const struct tracer *t, const struct path *p, const struct medium *m, vec3 seg_o,
+                       double seg_tmax, double t_x)
+{
+    const struct ptpb_scene *s = t->s;
+    double pmf;
+    int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
+    double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r), u3 = rng_uniform(t->r);
+    if (li < 0)
+        return;
+    const struct light *l = &s->lights[li];
+    vec3 x = v3_madd(seg_o, p->d, t_x);
+    struct light_sample ls;
+    if (!light_sample_from(l, s->shapes, x, u1, u2, u3, &ls))
+        return;
+    double w;
+    if (l->type == LIGHT_AREA) {
+        w = mis_power(ls.pdf_solid * pmf, phase_eval(&m->phase, v3_dot(p->d, ls.wi)));
+    } else {
+        struct equiangular e;
+        equiangular_setup(&e, seg_o, p->d, seg_tmax, l->position);
+        w = mis_power(medium_distance_pdf(m, t_x), equiangular_pdf(&e, t_x));
+    }
+    connect_medium(t, p, m, x, p->beta, p->opl, li, pmf, &ls, w);
+}
+
+/* Equiangular sampling of a scattering point on the segment towards a point/spot light. */
+static void equiangular_medium(const struct tracer *t, struct path *p, const struct medium *m, double seg_tmax)
+{
+    const struct ptpb_scene *s = t->s;
+    double pmf;
+    int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
+    double u = rng_uniform(t->r);
+    if (li < 0 || s->lights[li].type == LIGHT_AREA)
+        return;
+    const struct light *l = &s->lights[li];
+    struct equiangular e;
+    equiangular_setup(&e, p->o, p->d, seg_tmax, l->position);
+    double pdf_eq;
+    double tx = equiangular_sample(&e, u, &pdf_eq);
+    if (!(pdf_eq > 0) || !(tx < seg_tmax))
+        return;
+    vec3 x = v3_madd(p->o, p->d, tx);
+    struct light_sample ls;
+    if (!light_sample_from(l, s->shapes, x, 0, 0, 0, &ls))
+        return;
+    rgb beta = rgb_scale(rgb_mul(p->beta, rgb_mul(medium_transmittance(m, tx), m->sigma_s)), 1.0 / pdf_eq);
+    double w = mis_power(pdf_eq, medium_distance_pdf(m, tx));
+    double opl = p->opl + p->reg.eta * tx;
+    struct path q = *p;
+    mark_first(&q, opl);
+    connect_medium(t, &q, m, x, beta, opl, li, pmf, &ls, w);
+}
+
+static int russian_roulette(const struct tracer *t, struct path *p)
+{
+    if (p->events < t->rr_depth)
+        return 1;
+    double q = fmin(0.95, rgb_max(p->beta));
+    if (rng_uniform(t->r) >= q)
+        return 0;
+    p->beta = rgb_scale(p->beta, 1.0 / q);
+    return 1;
+}
+
+/* Emission of an area light hit at h, MIS-weighted against light sampling. */
+static void hit_emitter(const struct tracer *t, struct path *p, const struct hit *h)
+{
+    const struct ptpb_scene *s = t->s;
+    int li = s->shapes[h->shape].light;
+    if (li < 0)
+        return;
+    const struct light *l = &s->lights[li];
+    rgb le = light_emitted(l, h->n, v3_neg(p->d));
+    if (rgb_is_black(le))
+        return;
+    double w = 1.0;
+    if (!p->last_delta)
+        w = mis_power(p->last_pdf, light_pdf_solid(l, s->shapes, p->last_vertex, h->p, h->n) * scene_light_pmf(s, li));
+    mark_first(p, p->opl);
+    deposit(t, p, p->opl, rgb_scale(rgb_mul(p->beta, le), w), l);
+}
+
+/* A medium segment of length tmax from p->o: NEE techniques and free flight. Returns 1 if
+ * the path scattered in the medium (p updated to the new direction), 0 if it passed, -1
+ * if it ended. */
+static int medium_segment(const struct tracer *t, struct path *p, double tmax)
+{
+    const struct medium *m = &t->s->media[p->reg.medium];
+    int can_scatter = p->events + 1 <= t->max_bounces && rgb_max(m->sigma_s) > 0;
+    if (can_scatter)
+        equiangular_medium(t, p, m, tmax);
+    struct medium_sample ms;
+    medium_sample_distance(m, tmax, t->r, &ms);
+    p->beta = rgb_mul(p->beta, ms.weight);
+    if (!ms.scattered)
+        return rgb_is_black(p->beta) ? -1 : 0;
+    if (!can_scatter)
+        return -1;
+    p->events++;
+    double opl_x = p->opl + p->reg.eta * ms.t;
+    mark_first(p, opl_x);
+    vec3 seg_o = p->o;
+    struct path at = *p;
+    at.opl = opl_x;
+    nee_medium(t, &at, m, seg_o, tmax, ms.t);
+    *p = at;
+    if (!russian_roulette(t, p))
+        return -1;
+    double pdf;
+    vec3 wo = phase_sample(&m->phase, p->d, rng_uniform(t->r), rng_uniform(t->r), &pdf);
+    p->o = v3_madd(seg_o, p->d, ms.t);
+    p->last_vertex = p->o;
+    p->d = wo;
+    p->last_delta = 0;
+    p->last_pdf = pdf;
+    return 1;
+}
+
+/* Scattering at a surface hit. Returns 0 if the path ends. */
+static int surface_vertex(const struct tracer *t, struct path *p, const struct hit *h)
+{
+    const struct ptpb_scene *s = t->s;
+    const struct shape *sh = &s->shapes[h->shape];
+    const struct bsdf *b = &s->bsdfs[sh->bsdf];
+    vec3 wo = v3_neg(p->d);
+    if (b->type != BSDF_NULL) {
+        if (p->events + 1 > t->max_bounces)
+            return 0;
+        p->events++;
+        if (!bsdf_is_delta(b)) {
+            mark_first(p, p->opl);
+            nee_surface(t, p, h->p, h->n, wo, b);
+        }
+    }
+    struct bsdf_sample bs;
+    if (!bsdf_sample(b, h->n, wo, rng_uniform(t->r), rng_uniform(t->r), &bs))
+        return 0;
+    p->beta = rgb_mul(p->beta, bs.weight);
+    if (b->type != BSDF_NULL) {
+        p->last_delta = bs.delta;
+        p->last_pdf = bs.pdf;
+        p->last_vertex = h->p;
+    }
+    if (bs.transmit)
+        region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &p->reg);
+    p->o = offset_origin(h->p, h->n, bs.wi);
+    p->d = bs.wi;
+    if (b->type != BSDF_NULL && !russian_roulette(t, p))
+        return 0;
+    return !rgb_is_black(p->beta);
+}
+
+static void trace_sample(const struct tracer *t, double u, double v)
+{
+    const struct ptpb_scene *s = t->s;
+    struct path p;
+    p.o = s->camera.position;
+    p.d = camera_ray_dir(&s->camera, t->px, t->py, u, v);
+    p.reg.medium = s->camera.medium;
+    p.reg.eta = region_medium_eta(s, s->camera.medium);
+    p.beta = rgb_gray(1.0);
+    p.opl = p.opl_first = 0.0;
+    p.have_first = 0;
+    p.events = 0;
+    p.last_delta = 1;
+    p.last_pdf = 0;
+    p.last_vertex = p.o;
+    for (int guard = 0; guard < 100000; guard++) {
+        struct hit h;
+        int hit = geometry_intersect(s->geometry, p.o, p.d, 0.0, INFINITY, &h);
+        double tmax = hit ? h.t : INFINITY;
+        if (p.reg.medium >= 0) {
+            int r = medium_segment(t, &p, tmax);
+            if (r < 0)
+                return;
+            if (r > 0)
+                continue;
+        }
+        if (!hit)
+            return;
+        p.opl += p.reg.eta * h.t;
+        hit_emitter(t, &p, &h);
+        if (!surface_vertex(t, &p, &h))
+            return;
+    }
+}
+
+static void render_tile(const struct tracer *base, int x0, int y0, int x1, int y1, int s0, int s1)
+{
+    struct tracer t = *base;
+    for (t.py = y0; t.py < y1; t.py++)
+        for (t.px = x0; t.px < x1; t.px++) {
+            uint64_t pix = (uint64_t)t.py * base->s->camera.width + t.px;
+            for (int k = s0; k < s1; k++) {
+                rng r = rng_make(base->film->seed, pix, (uint64_t)k);
+                t.r = &r;
+                double u = rng_uniform(&r), v = rng_uniform(&r);
+                trace_sample(&t, u, v);
+            }
+            base->film->samples[pix] += (uint32_t)(s1 - s0);
+        }
+}
+
+#define TILE 8
+
+static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth};
+    int w = s->camera.width, h = s->camera.height, spp = s->renderer.spp;
+    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
+    int pass = spp < 4 ? spp : 4;
+    struct progress prog;
+    progress_begin(&prog, (double)w * h * spp, "samples", ctx->progress);
+    double done = 0;
+    int stop = 0;
+    for (int s0 = 0; s0 < spp && !stop; s0 += pass) {
+        int s1 = s0 + pass < spp ? s0 + pass : spp;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
+        for (int i = 0; i < tiles; i++) {
+            int stop_now;
+#pragma omp atomic read
+            stop_now = stop;
+            if (stop_now)
+                continue;
+            if (render_should_stop(ctx)) {
+#pragma omp atomic write
+                stop = 1;
+                continue;
+            }
+            int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
+            int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
+            render_tile(&base, x0, y0, x1, y1, s0, s1);
+#pragma omp atomic
+            done += (double)(x1 - x0) * (y1 - y0) * (s1 - s0);
+            if (omp_get_thread_num() == 0)
+                progress_update(&prog, done);
+        }
+    }
+    progress_end(&prog, done);
+    film->interrupted = stop;
+    return PTPB_OK;
+}
+
+const struct integrator_desc integrator_transient_path_tracer = {
+    "transient_path_tracer",
+    "reference volumetric path tracer with NEE (MIS for area lights, equiangular for point lights)",
+    NULL,
+    render,
+};

@@ -1,0 +1,141 @@
+/* render.c - the render driver behind ptpb_render: memory check, film, integrator
+ * dispatch, timing; plus the progress bar and stop checks shared by the integrators. */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/status.h"
+#include "film/film.h"
+#include "integrators/integrator.h"
+#include "scene/scene.h"
+
+double render_now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int render_should_stop(const struct render_context *ctx)
+{
+    if (ctx->interrupt && *ctx->interrupt)
+        return 1;
+    return ctx->deadline > 0 && render_now_seconds() > ctx->deadline;
+}
+
+void ptpb_render_options_default(ptpb_render_options *o)
+{
+    o->threads = 0;
+    o->seed_set = 0;
+    o->seed = 0;
+    o->memory_limit_bytes = 0;
+    o->progress = 0;
+    o->quiet = 0;
+    o->interrupt = NULL;
+}
+
+static double default_memory_limit(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || size <= 0)
+        return 4.0 * 1024 * 1024 * 1024;
+    return 0.5 * (double)pages * (double)size;
+}
+
+static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_options *o)
+{
+    const struct transient_settings *ts = &s->transient;
+    int bins = ts->enabled ? ts->bins : 1;
+    double bytes = (double)film_bytes(s->camera.width, s->camera.height, bins);
+    double limit = o->memory_limit_bytes > 0 ? o->memory_limit_bytes : default_memory_limit();
+    if (!o->quiet)
+        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB float32: %.1f MiB\n", s->camera.width,
+                s->camera.height, bins, bytes / 1048576.0);
+    if (bytes > limit)
+        return error_set(PTPB_ERR_MEMORY,
+                         "%s: film of %d x %d x %d bins needs %.1f MiB, above the memory limit of %.1f MiB "
+                         "(lower camera.resolution or transient.bins, or raise --memory-limit)",
+                         s->path, s->camera.width, s->camera.height, bins, bytes / 1048576.0, limit / 1048576.0);
+    return PTPB_OK;
+}
+
+ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, struct ptpb_film **out)
+{
+    ptpb_render_options defaults;
+    if (!opts) {
+        ptpb_render_options_default(&defaults);
+        opts = &defaults;
+    }
+    *out = NULL;
+    const struct integrator_desc *desc = integrator_find(s->integrator.type);
+    if (!desc)
+        return error_set(PTPB_ERR_SCENE, "%s: integrator.type: unknown integrator \"%s\"", s->path,
+                         s->integrator.type);
+    ptpb_status st = check_memory(s, opts);
+    if (st != PTPB_OK)
+        return st;
+    struct ptpb_film *film;
+    if ((st = film_create(s->camera.width, s->camera.height, &s->transient, &film)) != PTPB_OK)
+        return st;
+    struct render_context ctx;
+    ctx.threads = opts->threads > 0 ? opts->threads : (s->renderer.threads > 0 ? s->renderer.threads : omp_get_num_procs());
+    ctx.seed = opts->seed_set ? opts->seed : s->renderer.seed;
+    ctx.interrupt = opts->interrupt;
+    ctx.progress = opts->progress;
+    double start = render_now_seconds();
+    ctx.deadline = s->renderer.timeout_s > 0 ? start + s->renderer.timeout_s : 0;
+    film->seed = ctx.seed;
+    film->threads = ctx.threads;
+    st = desc->render(s, film, &ctx);
+    film->wall_s = render_now_seconds() - start;
+    if (st != PTPB_OK) {
+        ptpb_film_destroy(film);
+        return st;
+    }
+    film_finish(film);
+    *out = film;
+    return PTPB_OK;
+}
+
+void progress_begin(struct progress *p, double total, const char *unit, int enabled)
+{
+    p->start_s = p->last_draw_s = render_now_seconds();
+    p->total = total;
+    p->unit = unit;
+    p->enabled = enabled;
+}
+
+static void draw(struct progress *p, double done, double now, int final)
+{
+    double el = now - p->start_s, frac = p->total > 0 ? done / p->total : 1.0;
+    double rate = el > 0 ? done / el : 0.0, eta = rate > 0 ? (p->total - done) / rate : 0.0;
+    int w = 30, fill = (int)(frac * w + 0.5);
+    char bar[64];
+    for (int i = 0; i < w; i++)
+        bar[i] = i < fill ? '#' : '.';
+    bar[w] = 0;
+    fprintf(stderr, "\r[%s] %5.1f%%  %.3g %s/s  %s %.0fs   ", bar, 100.0 * frac, rate, p->unit,
+            final ? "took" : "ETA", final ? el : eta);
+    if (final)
+        fputc('\n', stderr);
+    fflush(stderr);
+}
+
+void progress_update(struct progress *p, double done)
+{
+    if (!p->enabled)
+        return;
+    double now = render_now_seconds();
+    if (now - p->last_draw_s < 0.25)
+        return;
+    p->last_draw_s = now;
+    draw(p, done, now, 0);
+}
+
+void progress_end(struct progress *p, double done)
+{
+    if (p->enabled)
+        draw(p, done, render_now_seconds(), 1);
+}

@@ -1,0 +1,99 @@
+/* medium.c - homogeneous media: free-flight sampling (one-sample spectral MIS over the
+ * RGB channels), transmittance, isotropic and Henyey-Greenstein phase functions, and
+ * exponential scattering delays. Phase directions are directions of travel: the HG
+ * lobe with g > 0 peaks at cos_theta = dot(wi, wo) = 1 (forward scattering). */
+#include "media/medium.h"
+
+#include <math.h>
+
+double phase_eval(const struct phase *p, double cos_theta)
+{
+    switch (p->type) {
+    case PHASE_ISOTROPIC:
+        return PTPB_INV_4PI;
+    case PHASE_HG: {
+        double g = p->g, denom = 1.0 + g * g - 2.0 * g * cos_theta;
+        return PTPB_INV_4PI * (1.0 - g * g) / (denom * sqrt(denom));
+    }
+    }
+    return 0.0;
+}
+
+static double hg_sample_cos(double g, double u)
+{
+    if (fabs(g) < 1e-4)
+        return 1.0 - 2.0 * u;
+    double s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u);
+    double c = (1.0 + g * g - s * s) / (2.0 * g);
+    return fmin(1.0, fmax(-1.0, c));
+}
+
+vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf)
+{
+    double cos_t = 1.0;
+    switch (p->type) {
+    case PHASE_ISOTROPIC:
+        cos_t = 1.0 - 2.0 * u1;
+        break;
+    case PHASE_HG:
+        cos_t = hg_sample_cos(p->g, u1);
+        break;
+    }
+    double sin_t = sqrt(fmax(0.0, 1.0 - cos_t * cos_t)), phi = 2.0 * PTPB_PI * u2;
+    frame f = frame_from_normal(wi);
+    vec3 wo = frame_to_world(&f, v3(sin_t * cos(phi), sin_t * sin(phi), cos_t));
+    *pdf = phase_eval(p, cos_t);
+    return v3_normalize(wo);
+}
+
+rgb medium_transmittance(const struct medium *m, double d)
+{
+    if (isinf(d))
+        return rgb_make(m->sigma_t.r > 0 ? 0 : 1, m->sigma_t.g > 0 ? 0 : 1, m->sigma_t.b > 0 ? 0 : 1);
+    return rgb_exp_neg(m->sigma_t, d);
+}
+
+double medium_distance_pdf(const struct medium *m, double t)
+{
+    rgb tr = medium_transmittance(m, t);
+    return rgb_avg(rgb_mul(m->sigma_t, tr));
+}
+
+void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct medium_sample *out)
+{
+    double u_channel = rng_uniform(r), u = rng_uniform(r);
+    /* A medium that does not scatter only attenuates: no event to sample. */
+    if (rgb_max(m->sigma_s) <= 0.0) {
+        out->scattered = 0;
+        out->t = tmax;
+        out->weight = medium_transmittance(m, tmax);
+        return;
+    }
+    int c = (int)(u_channel * 3.0);
+    double sigma = rgb_channel(m->sigma_t, c > 2 ? 2 : c);
+    double t = sigma > 0 ? -log1p(-u) / sigma : INFINITY;
+    if (t < tmax) {
+        rgb tr = medium_transmittance(m, t);
+        double pdf = rgb_avg(rgb_mul(m->sigma_t, tr));
+        out->scattered = 1;
+        out->t = t;
+        out->weight = pdf > 0 ? rgb_scale(rgb_mul(tr, m->sigma_s), 1.0 / pdf) : rgb_gray(0);
+        return;
+    }
+    rgb tr = medium_transmittance(m, tmax);
+    double p_pass = rgb_avg(tr);
+    out->scattered = 0;
+    out->t = tmax;
+    out->weight = p_pass > 0 ? rgb_scale(tr, 1.0 / p_pass) : rgb_gray(0);
+}
+
+double medium_sample_delay_ns(const struct medium *m, rng *r)
+{
+    switch (m->delay.type) {
+    case DELAY_NONE:
+        return 0.0;
+    case DELAY_EXPONENTIAL:
+        return -m->delay.mean_ns * log1p(-rng_uniform(r));
+    }
+    return 0.0;
+}
