@@ -1,6 +1,7 @@
 /* geometry.h - the bridge to Embree 3, the only module that includes embree3: builds one
- * Embree scene from all shapes (triangles; spheres as Embree sphere points, then refined
- * analytically in double) and answers closest-hit queries. Thread safe after creation. */
+ * Embree scene from all shapes (triangles, refined in double; spheres as Embree user
+ * geometry intersected in double) and answers closest-hit queries. Thread safe after
+ * creation. */
 #ifndef PTPB_GEOMETRY_GEOMETRY_H
 #define PTPB_GEOMETRY_GEOMETRY_H
 

@@ -21,7 +21,7 @@ void region_cross(const struct ptpb_scene *s, const struct shape *sh, int enteri
         r->eta = region_medium_eta(s, r->medium);
 }
 
-static double offset_scale(vec3 p) { return 1e-6 * (1.0 + fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)))); }
+static double offset_scale(vec3 p) { return 1e-5 * (1.0 + fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)))); }
 
 vec3 offset_origin(vec3 p, vec3 n, vec3 dir)
 {
