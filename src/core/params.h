@@ -34,6 +34,10 @@ const cJSON *params_get(struct params *p, const char *key);
 int params_has(const struct params *p, const char *key);
 /* Warn (not fail) about every member that was never read. */
 void params_warn_unused(const struct params *p);
+/* Error helper: "file: path.key: expected <expected>, got <value>" (value printed compactly,
+ * truncated to about 60 characters). key may be NULL (the object itself). */
+ptpb_status params_type_error(const struct params *p, const char *key, const char *expected,
+                              const cJSON *value);
 /* Error helper: "file: path.key: msg". */
 ptpb_status params_error(const struct params *p, const char *key, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));

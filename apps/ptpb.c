@@ -1,0 +1,639 @@
+/* ptpb.c - the command-line program. Reaches the library only through include/ptpb.h.
+ *
+ *   ptpb render SCENE.json -o DIR [options]   render and write DIR/{transient.npy,
+ *                                             steady.exr, steady.png, frames/, meta.json}
+ *   ptpb info SCENE.json [--set ...]          print what the scene holds and needs
+ *   ptpb help [CMD], ptpb --help, ptpb --version
+ *
+ * Exit codes: 0 success (also after Ctrl-C: the partial result is written), 1 render or
+ * output failure (I/O, library), 2 bad command line, scene that does not load, or a film
+ * above the memory limit, 130 a second Ctrl-C (immediate exit).
+ * Options take their value as the next argument or after '=' (--threads=4); "--" ends
+ * the options. A bad option prints one line naming it and what was expected, then a
+ * pointer to the subcommand's --help. */
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "ptpb.h"
+
+#define EXIT_USAGE 2
+#define EXIT_INTERRUPTED 130
+#define GIB 1073741824.0
+
+static const char usage_main[] =
+    "usage: ptpb <command> [arguments]\n"
+    "\n"
+    "ptpb renders time-resolved (transient) light transport in participating media.\n"
+    "Units: metres, nanoseconds (c = 0.299792458 m/ns), radiance in W sr^-1 m^-2.\n"
+    "\n"
+    "commands:\n"
+    "  render SCENE.json -o DIR [options]  render the scene and write the outputs into DIR\n"
+    "  info SCENE.json [--set ...]         print the scene's objects, settings and film memory\n"
+    "  help [COMMAND]                      show this help, or a command's options\n"
+    "\n"
+    "options:\n"
+    "  -h, --help      show this help\n"
+    "  --version       print the version\n"
+    "\n"
+    "See 'ptpb help render' for the render options and the output files.\n";
+
+static const char usage_render[] =
+    "usage: ptpb render SCENE.json -o DIR [options]\n"
+    "\n"
+    "Render SCENE.json with the integrator it names and write into DIR (created if missing):\n"
+    "  transient.npy         float32 array (H, W, T, 3): radiance integrated over each time\n"
+    "                        bin (W sr^-1 m^-2 ns)\n"
+    "  steady.exr, .png      radiance integrated over all times (for a pulse: the\n"
+    "                        steady-state image), float RGB / tone-mapped 8-bit sRGB\n"
+    "  frames/frame_NNNN.exr, .png\n"
+    "                        bin NNNN divided by the bin width: mean radiance over the bin\n"
+    "                        (W sr^-1 m^-2); all PNG frames share one exposure\n"
+    "  meta.json             units, time axis, statistics and the effective scene settings\n"
+    "Every file is written under a temporary name and renamed, meta.json last.\n"
+    "\n"
+    "options:\n"
+    "  -o, --output DIR      output directory (required)\n"
+    "  --set KEY.PATH=VALUE  override a scene setting before it is read, e.g.\n"
+    "                        --set renderer.spp=64 --set transient.t_max_ns=20; VALUE is\n"
+    "                        parsed as JSON, else taken as a string; may be repeated\n"
+    "  --threads N           worker threads, N >= 1 (default: the scene's renderer.threads,\n"
+    "                        else all cores); the image does not depend on N\n"
+    "  --seed N              random seed, an integer 0 .. 2^64-1 (default: renderer.seed)\n"
+    "  --exposure EV         exposure of the PNGs in stops (EV), added to the automatic\n"
+    "                        exposure: scale x 2^EV (default 0)\n"
+    "  --no-auto-exposure    no automatic exposure: PNG = sRGB(2^EV x radiance)\n"
+    "                        (default: the 99.5th percentile of the non-zero pixels maps to 1)\n"
+    "  --frames-every K      write every K-th time bin into frames/, K >= 0 (default 1;\n"
+    "                        0 = no frames)\n"
+    "  --memory-limit GIB    refuse a film larger than GIB GiB (gibibytes, 2^30 bytes),\n"
+    "                        GIB > 0 (default: half of the physical memory)\n"
+    "  --no-progress         no progress bar (it is shown only when stderr is a terminal)\n"
+    "  -q, --quiet           do not print where the outputs went\n"
+    "  -h, --help            show this help\n"
+    "\n"
+    "Ctrl-C stops after the current pass and writes what was rendered (meta.json marks it\n"
+    "\"interrupted\"); a second Ctrl-C quits at once (exit 130).\n"
+    "Exit status: 0 done, 1 render or output failure, 2 bad option or scene.\n";
+
+static const char usage_info[] =
+    "usage: ptpb info SCENE.json [options]\n"
+    "\n"
+    "Load SCENE.json and print its objects, its settings and the film's memory, without\n"
+    "rendering.\n"
+    "\n"
+    "options:\n"
+    "  --set KEY.PATH=VALUE  override a scene setting before it is read (as for render);\n"
+    "                        may be repeated\n"
+    "  -h, --help            show this help\n"
+    "\n"
+    "Exit status: 0 done, 2 bad option or scene.\n";
+
+/* ---------------------------------------------------------------------------------- */
+/* Errors */
+
+static const char *command; /* "render", "info" or NULL while parsing the top level */
+
+static int usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* One line "ptpb: CMD: message", then where to find the usage; returns exit code 2. */
+static int usage_error(const char *fmt, ...)
+{
+    fprintf(stderr, "ptpb: ");
+    if (command)
+        fprintf(stderr, "%s: ", command);
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    if (command)
+        fprintf(stderr, "see 'ptpb %s --help'\n", command);
+    else
+        fprintf(stderr, "see 'ptpb --help'\n");
+    return EXIT_USAGE;
+}
+
+/* The library's message, with the file named if the message does not name it. */
+static void library_error(const char *file)
+{
+    const char *msg = ptpb_error_message();
+    if (!*msg)
+        msg = "unknown error";
+    if (file && !strstr(msg, file))
+        fprintf(stderr, "ptpb: %s: %s\n", file, msg);
+    else
+        fprintf(stderr, "ptpb: %s\n", msg);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Option values */
+
+static int parse_long(const char *s, long min, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < min || v > INT_MAX)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_u64(const char *s, uint64_t *out)
+{
+    char *end;
+    if (!*s || *s == '-' || *s == '+' || *s == ' ')
+        return 0;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_double(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !isfinite(v))
+        return 0;
+    *out = v;
+    return 1;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Argument scanning */
+
+struct scanner {
+    int argc, i;
+    char **argv;
+    int options_done; /* after "--" */
+};
+
+struct cli {
+    const char *scene, *out_dir;
+    const char **sets;
+    int n_sets;
+    int threads;
+    int seed_set;
+    uint64_t seed;
+    double exposure_ev;
+    int auto_exposure;
+    int frames_every;
+    double memory_gib;
+    int no_progress, quiet, help;
+};
+
+/* The value of option `name` (current argument): after '=' or the next argument. */
+static int option_value(struct scanner *sc, const char *name, const char **value)
+{
+    const char *arg = sc->argv[sc->i];
+    const char *eq = strchr(arg, '=');
+    if (arg[0] == '-' && arg[1] == '-' && eq) {
+        *value = eq + 1;
+        return 0;
+    }
+    if (sc->i + 1 >= sc->argc)
+        return usage_error("%s: missing value", name);
+    *value = sc->argv[++sc->i];
+    return 0;
+}
+
+/* Does the current argument name option `name` (or its short form), with or
+ * without "=value"? */
+static int is_option(const char *arg, const char *name, const char *short_name)
+{
+    if (short_name && strcmp(arg, short_name) == 0)
+        return 1;
+    size_t n = strlen(name);
+    return strncmp(arg, name, n) == 0 && (arg[n] == 0 || arg[n] == '=');
+}
+
+static int take_set(struct cli *c, const char *v)
+{
+    const char *eq = strchr(v, '=');
+    if (!eq || eq == v)
+        return usage_error("--set: expected KEY.PATH=VALUE, got '%s'", v);
+    c->sets[c->n_sets++] = v;
+    return 0;
+}
+
+static int take_int(const char *name, const char *v, long min, int *out)
+{
+    long x;
+    if (!parse_long(v, min, &x))
+        return usage_error(min > 0 ? "%s: expected a positive integer, got '%s'"
+                                   : "%s: expected a non-negative integer, got '%s'",
+                           name, v);
+    *out = (int)x;
+    return 0;
+}
+
+static int take_seed(struct cli *c, const char *v)
+{
+    if (!parse_u64(v, &c->seed))
+        return usage_error("%s: expected an integer 0 .. 2^64-1, got '%s'", "--seed", v);
+    c->seed_set = 1;
+    return 0;
+}
+
+static int take_exposure(struct cli *c, const char *v)
+{
+    if (!parse_double(v, &c->exposure_ev))
+        return usage_error("%s: expected a number of stops (EV), got '%s'", "--exposure", v);
+    return 0;
+}
+
+static int take_memory(struct cli *c, const char *v)
+{
+    if (!parse_double(v, &c->memory_gib) || c->memory_gib <= 0.0)
+        return usage_error("%s: expected a positive number of GiB, got '%s'", "--memory-limit", v);
+    return 0;
+}
+
+static int take_output(struct cli *c, const char *v)
+{
+    if (!*v)
+        return usage_error("--output: expected a directory, got ''");
+    c->out_dir = v;
+    return 0;
+}
+
+/* Set *out to `value` for a flag; a flag given as --flag=x is an error. */
+static int flag(const char *arg, int *out, int value)
+{
+    if (strchr(arg, '='))
+        return usage_error("%s: takes no value", arg);
+    *out = value;
+    return 0;
+}
+
+/* Options with a value; *handled = 0 when arg is none of them. */
+static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
+{
+    const char *arg = sc->argv[sc->i], *v;
+    static const char *const names[] = {"--output", "--set", "--threads", "--seed", "--exposure",
+                                        "--frames-every", "--memory-limit"};
+    int k = -1;
+    for (int j = 0; j < 7 && k < 0; j++)
+        if (is_option(arg, names[j], j == 0 ? "-o" : NULL))
+            k = j;
+    *handled = k >= 0;
+    if (k < 0)
+        return 0;
+    if (option_value(sc, names[k], &v))
+        return EXIT_USAGE;
+    switch (k) {
+    case 0: return take_output(c, v);
+    case 1: return take_set(c, v);
+    case 2: return take_int("--threads", v, 1, &c->threads);
+    case 3: return take_seed(c, v);
+    case 4: return take_exposure(c, v);
+    case 5: return take_int("--frames-every", v, 0, &c->frames_every);
+    default: return take_memory(c, v);
+    }
+}
+
+static int render_flag_option(const char *arg, struct cli *c, int *handled)
+{
+    *handled = 1;
+    if (is_option(arg, "--help", "-h"))
+        return flag(arg, &c->help, 1);
+    if (is_option(arg, "--no-auto-exposure", NULL))
+        return flag(arg, &c->auto_exposure, 0);
+    if (is_option(arg, "--no-progress", NULL))
+        return flag(arg, &c->no_progress, 1);
+    if (is_option(arg, "--quiet", "-q"))
+        return flag(arg, &c->quiet, 1);
+    *handled = 0;
+    return 0;
+}
+
+static int positional(struct cli *c, const char *arg)
+{
+    if (c->scene)
+        return usage_error("unexpected argument '%s' (one scene file only)", arg);
+    c->scene = arg;
+    return 0;
+}
+
+/* One argument of render or info; `render` enables the render-only options. */
+static int scan_one(struct scanner *sc, struct cli *c, int render)
+{
+    const char *arg = sc->argv[sc->i];
+    if (sc->options_done || arg[0] != '-' || arg[1] == 0)
+        return positional(c, arg);
+    if (strcmp(arg, "--") == 0) {
+        sc->options_done = 1;
+        return 0;
+    }
+    int handled, rc;
+    if (render) {
+        rc = render_value_option(sc, c, &handled);
+        if (!handled)
+            rc = render_flag_option(arg, c, &handled);
+    } else if (is_option(arg, "--set", NULL)) {
+        const char *v;
+        handled = 1;
+        rc = option_value(sc, "--set", &v);
+        if (!rc)
+            rc = take_set(c, v);
+    } else {
+        handled = is_option(arg, "--help", "-h");
+        rc = handled ? flag(arg, &c->help, 1) : 0;
+    }
+    return handled ? rc : usage_error("unknown option '%s'", arg);
+}
+
+static void cli_defaults(struct cli *c, const char **sets)
+{
+    memset(c, 0, sizeof *c);
+    c->sets = sets;
+    c->auto_exposure = 1;
+    c->frames_every = 1;
+}
+
+/* Parse argv[first..argc). Returns 0, or the exit code after printing the error. */
+static int parse_args(int argc, char **argv, int first, struct cli *c, int render)
+{
+    struct scanner sc = {argc, first, argv, 0};
+    for (; sc.i < argc; sc.i++) {
+        int rc = scan_one(&sc, c, render);
+        if (rc)
+            return rc;
+        if (c->help)
+            return 0;
+    }
+    if (!c->scene)
+        return usage_error("missing SCENE.json");
+    if (render && !c->out_dir)
+        return usage_error("missing output directory: give -o DIR");
+    return 0;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Ctrl-C */
+
+static volatile int interrupt_flag;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    static const char first[] = "\nptpb: interrupted; finishing the current pass and writing what was rendered "
+                                "(Ctrl-C again to quit)\n";
+    if (interrupt_flag)
+        _exit(EXIT_INTERRUPTED);
+    interrupt_flag = 1;
+    ssize_t n = write(STDERR_FILENO, first, sizeof first - 1);
+    (void)n;
+}
+
+static void install_sigint(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_sigint;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Commands */
+
+/* argv joined by spaces; arguments with spaces or shell characters single-quoted. */
+static char *join_command_line(int argc, char **argv)
+{
+    size_t size = 1;
+    for (int i = 0; i < argc; i++)
+        size += 4 * strlen(argv[i]) + 3;
+    char *s = malloc(size), *p = s;
+    if (!s)
+        return NULL;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        int quote = !*a || strpbrk(a, " \t\n'\"\\$`*?[]{}()<>|&;#~!") != NULL;
+        if (i)
+            *p++ = ' ';
+        if (quote)
+            *p++ = '\'';
+        for (; *a; a++) {
+            if (*a == '\'' && quote) {
+                memcpy(p, "'\\''", 4);
+                p += 4;
+            } else {
+                *p++ = *a;
+            }
+        }
+        if (quote)
+            *p++ = '\'';
+    }
+    *p = 0;
+    return s;
+}
+
+static int load_scene(const struct cli *c, ptpb_scene **scene)
+{
+    ptpb_error_clear();
+    if (ptpb_scene_load(c->scene, c->sets, c->n_sets, stderr, scene) != PTPB_OK) {
+        library_error(c->scene);
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+static int count_frames(const char *dir)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/frames", dir);
+    DIR *d = opendir(path);
+    if (!d)
+        return -1;
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t len = strlen(e->d_name);
+        n += strncmp(e->d_name, "frame_", 6) == 0 && len > 4 && strcmp(e->d_name + len - 4, ".png") == 0;
+    }
+    closedir(d);
+    return n;
+}
+
+static void print_summary(const struct cli *c, const ptpb_film *film)
+{
+    int w, h, t;
+    ptpb_film_dims(film, &w, &h, &t);
+    printf("wrote %s/transient.npy (%d x %d x %d x 3), %s/steady.png", c->out_dir, h, w, t, c->out_dir);
+    int frames = count_frames(c->out_dir);
+    if (frames > 0)
+        printf(", %s/frames/ (%d frames)", c->out_dir, frames);
+    printf(", %s/meta.json\n", c->out_dir);
+    printf("render time %.2f s, %llu samples per pixel\n", ptpb_film_wall_seconds(film),
+           (unsigned long long)ptpb_film_samples(film));
+}
+
+static void render_options(const struct cli *c, ptpb_render_options *ro)
+{
+    ptpb_render_options_default(ro);
+    if (c->threads > 0)
+        ro->threads = c->threads;
+    if (c->seed_set) {
+        ro->seed_set = 1;
+        ro->seed = c->seed;
+    }
+    if (c->memory_gib > 0.0)
+        ro->memory_limit_bytes = c->memory_gib * GIB;
+    ro->progress = isatty(STDERR_FILENO) && !c->no_progress;
+    ro->interrupt = &interrupt_flag;
+}
+
+static int render_status_exit(ptpb_status st)
+{
+    switch (st) {
+    case PTPB_OK: return 0;
+    case PTPB_ERR_SYNTAX:
+    case PTPB_ERR_SCENE:
+    case PTPB_ERR_ARGUMENT:
+    case PTPB_ERR_MEMORY: return EXIT_USAGE;
+    case PTPB_ERR_IO:
+    case PTPB_ERR_INTERNAL: return 1;
+    }
+    return 1;
+}
+
+static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_scene *scene, char *cmdline)
+{
+    ptpb_output_options oo;
+    ptpb_output_options_default(&oo);
+    oo.exposure_ev = c->exposure_ev;
+    oo.auto_exposure = c->auto_exposure;
+    oo.frames_every = c->frames_every;
+    oo.command_line = cmdline;
+    ptpb_error_clear();
+    if (ptpb_write_outputs(film, scene, &oo, c->out_dir) != PTPB_OK) {
+        library_error(NULL);
+        return 1;
+    }
+    if (ptpb_film_interrupted(film))
+        fprintf(stderr, "ptpb: interrupted: wrote partial result\n");
+    if (!c->quiet)
+        print_summary(c, film);
+    return 0;
+}
+
+static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
+{
+    ptpb_render_options ro;
+    render_options(c, &ro);
+    install_sigint();
+    ptpb_film *film = NULL;
+    ptpb_error_clear();
+    ptpb_status st = ptpb_render(scene, &ro, &film);
+    if (st != PTPB_OK) {
+        library_error(NULL);
+        return render_status_exit(st);
+    }
+    int rc = write_outputs(c, film, scene, cmdline);
+    ptpb_film_destroy(film);
+    return rc;
+}
+
+static int cmd_render(int argc, char **argv)
+{
+    command = "render";
+    struct cli c;
+    const char **sets = malloc((size_t)argc * sizeof *sets);
+    if (!sets)
+        return 1;
+    cli_defaults(&c, sets);
+    int rc = parse_args(argc, argv, 2, &c, 1);
+    if (!rc && c.help)
+        fputs(usage_render, stdout);
+    ptpb_scene *scene = NULL;
+    if (!rc && !c.help)
+        rc = load_scene(&c, &scene);
+    if (!rc && !c.help) {
+        char *cmdline = join_command_line(argc, argv);
+        rc = run_render(&c, scene, cmdline);
+        free(cmdline);
+    }
+    ptpb_scene_destroy(scene);
+    free(sets);
+    return rc;
+}
+
+static int cmd_info(int argc, char **argv)
+{
+    command = "info";
+    struct cli c;
+    const char **sets = malloc((size_t)argc * sizeof *sets);
+    if (!sets)
+        return 1;
+    cli_defaults(&c, sets);
+    int rc = parse_args(argc, argv, 2, &c, 0);
+    if (!rc && c.help)
+        fputs(usage_info, stdout);
+    ptpb_scene *scene = NULL;
+    if (!rc && !c.help)
+        rc = load_scene(&c, &scene);
+    if (!rc && !c.help)
+        ptpb_scene_print_info(scene, stdout);
+    ptpb_scene_destroy(scene);
+    free(sets);
+    return rc;
+}
+
+static int cmd_help(int argc, char **argv)
+{
+    if (argc < 3) {
+        fputs(usage_main, stdout);
+        return 0;
+    }
+    if (argc > 3)
+        return usage_error("help: expected one command, got '%s ...'", argv[2]);
+    if (strcmp(argv[2], "render") == 0)
+        fputs(usage_render, stdout);
+    else if (strcmp(argv[2], "info") == 0)
+        fputs(usage_info, stdout);
+    else if (strcmp(argv[2], "help") == 0)
+        fputs(usage_main, stdout);
+    else
+        return usage_error("help: unknown command '%s'", argv[2]);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fputs(usage_main, stderr);
+        return EXIT_USAGE;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "render") == 0)
+        return cmd_render(argc, argv);
+    if (strcmp(cmd, "info") == 0)
+        return cmd_info(argc, argv);
+    if (strcmp(cmd, "help") == 0)
+        return cmd_help(argc, argv);
+    if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
+        fputs(usage_main, stdout);
+        return 0;
+    }
+    if (strcmp(cmd, "--version") == 0) {
+        printf("ptpb %s\n", PTPB_VERSION);
+        return 0;
+    }
+    if (cmd[0] == '-')
+        return usage_error("unknown option '%s'", cmd);
+    return usage_error("unknown command '%s'", cmd);
+}

@@ -1,0 +1,458 @@
+/* outputs.c - the outputs of a render, written into one directory:
+ *
+ *   transient.npy        the film cube, float32 (H, W, T, 3), C order; a bin holds the
+ *                        radiance integrated over the bin (W sr^-1 m^-2 ns)
+ *   steady.exr / .png    radiance integrated over all times (for a pulse: the
+ *                        steady-state image), float RGB / tone-mapped 8-bit sRGB
+ *   frames/frame_NNNN.exr / .png
+ *                        every frames_every-th bin NNNN (the bin index), DIVIDED BY THE BIN
+ *                        WIDTH: the mean radiance over the bin (W sr^-1 m^-2), so a frame
+ *                        does not depend on how many bins the window is cut into
+ *   meta.json            units, time axis, shape, render statistics, exposure, the command
+ *                        line and the effective scene settings; written last, so its
+ *                        presence means the other files are complete
+ *
+ * Exposure: steady.png uses scale = 2^exposure_ev * (auto ? auto scale of the steady
+ * image : 1). All frame PNGs share ONE scale, computed over all written frames together
+ * (99.5th percentile of the channel maxima of their non-zero pixels; at most
+ * AUTO_SAMPLE_CAP pixels, taken at a fixed stride), so brightness compares across frames.
+ * frames/ is written only for a windowed film (a steady render has one bin holding all
+ * times); frame_NNNN files left there by an earlier render are removed, so frames/
+ * always holds exactly this render's frames. Every file goes through the atomic
+ * writers (temporary name + rename). */
+#include "ptpb.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+#include <cjson/cJSON.h>
+
+#include "core/status.h"
+#include "film/film.h"
+#include "film/writers.h"
+#include "scene/scene.h"
+
+#define AUTO_PERCENTILE 0.995
+#define AUTO_SAMPLE_CAP ((size_t)1 << 22) /* pixels sampled for the frames' exposure */
+
+void ptpb_output_options_default(ptpb_output_options *opts)
+{
+    opts->exposure_ev = 0.0;
+    opts->auto_exposure = 1;
+    opts->frames_every = 1;
+    opts->command_line = NULL;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Paths and directories */
+
+static ptpb_status join(char *buf, const char *dir, const char *name)
+{
+    int n = snprintf(buf, PATH_MAX, "%s/%s", dir, name);
+    if (n < 0 || n >= PATH_MAX)
+        return error_set(PTPB_ERR_IO, "%s/%s: path too long", dir, name);
+    return PTPB_OK;
+}
+
+static ptpb_status make_one_dir(const char *path, const char *shown)
+{
+    if (mkdir(path, 0777) == 0)
+        return PTPB_OK;
+    int e = errno;
+    struct stat sb;
+    if (e == EEXIST && stat(path, &sb) == 0 && S_ISDIR(sb.st_mode))
+        return PTPB_OK;
+    if (e == EEXIST)
+        return error_set(PTPB_ERR_IO, "%s: cannot create directory: %s exists and is not a directory", shown, path);
+    return error_set(PTPB_ERR_IO, "%s: cannot create directory: %s", shown, strerror(e));
+}
+
+/* mkdir -p */
+static ptpb_status make_dirs(const char *dir)
+{
+    char path[PATH_MAX];
+    size_t len = strlen(dir);
+    if (len == 0 || len >= sizeof path)
+        return error_set(PTPB_ERR_IO, "'%s': bad output directory name", dir);
+    memcpy(path, dir, len + 1);
+    for (size_t i = 1; i < len; i++) {
+        if (path[i] != '/' || path[i - 1] == '/')
+            continue;
+        path[i] = 0;
+        ptpb_status st = make_one_dir(path, dir);
+        path[i] = '/';
+        if (st != PTPB_OK)
+            return st;
+    }
+    return make_one_dir(path, dir);
+}
+
+/* "frame_" + at least four digits + ".exr" or ".png" */
+static int is_frame_name(const char *name)
+{
+    if (strncmp(name, "frame_", 6) != 0)
+        return 0;
+    const char *p = name + 6;
+    size_t digits = strspn(p, "0123456789");
+    return digits >= 4 && (strcmp(p + digits, ".exr") == 0 || strcmp(p + digits, ".png") == 0);
+}
+
+static int frame_wanted(const char *name, int every, int bins)
+{
+    int bin = atoi(name + 6);
+    return every > 0 && bin < bins && bin % every == 0;
+}
+
+/* Remove frame files of an earlier render that this one does not overwrite. */
+static ptpb_status remove_stale_frames(const char *frames_dir, int every, int bins)
+{
+    DIR *d = opendir(frames_dir);
+    if (!d)
+        return errno == ENOENT ? PTPB_OK : error_set(PTPB_ERR_IO, "%s: cannot list: %s", frames_dir, strerror(errno));
+    ptpb_status st = PTPB_OK;
+    struct dirent *e;
+    char path[PATH_MAX];
+    while (st == PTPB_OK && (e = readdir(d)) != NULL) {
+        if (!is_frame_name(e->d_name) || frame_wanted(e->d_name, every, bins))
+            continue;
+        st = join(path, frames_dir, e->d_name);
+        if (st == PTPB_OK && remove(path) != 0 && errno != ENOENT)
+            st = error_set(PTPB_ERR_IO, "%s: cannot remove stale frame: %s", path, strerror(errno));
+    }
+    closedir(d);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Images */
+
+struct image_buffers {
+    float *rgb;    /* W * H * 3 */
+    uint8_t *srgb; /* W * H * 3 */
+};
+
+static void buffers_free(struct image_buffers *b)
+{
+    free(b->rgb);
+    free(b->srgb);
+}
+
+static ptpb_status buffers_alloc(struct image_buffers *b, size_t n_pixels)
+{
+    b->rgb = malloc(n_pixels * 3 * sizeof(float));
+    b->srgb = malloc(n_pixels * 3);
+    if (!b->rgb || !b->srgb) {
+        buffers_free(b);
+        b->rgb = NULL;
+        b->srgb = NULL;
+        return error_set(PTPB_ERR_MEMORY, "out of memory for a %zu-pixel output image", n_pixels);
+    }
+    return PTPB_OK;
+}
+
+
+/* stem.exr from b->rgb and stem.png tone-mapped with scale. */
+static ptpb_status write_image_pair(const struct ptpb_film *f, struct image_buffers *b, const char *dir,
+                                    const char *stem, double scale)
+{
+    char name[64], path[PATH_MAX];
+    snprintf(name, sizeof name, "%s.exr", stem);
+    ptpb_status st = join(path, dir, name);
+    if (st == PTPB_OK)
+        st = exr_write_rgb(path, b->rgb, f->width, f->height);
+    snprintf(name, sizeof name, "%s.png", stem);
+    if (st == PTPB_OK)
+        st = join(path, dir, name);
+    if (st == PTPB_OK) {
+        tonemap_srgb8(b->rgb, (size_t)f->width * f->height, 3, scale, b->srgb);
+        st = png_write_rgb8(path, b->srgb, f->width, f->height);
+    }
+    return st;
+}
+
+static double frame_norm(const struct ptpb_film *f)
+{
+    return f->bin_ns > 0.0 && isfinite(f->bin_ns) ? 1.0 / f->bin_ns : 1.0;
+}
+
+/* Bin `bin` of every pixel, divided by the bin width, into out (W * H * 3). */
+static void extract_frame(const struct ptpb_film *f, int bin, float *out)
+{
+    size_t n = (size_t)f->width * f->height;
+    float norm = (float)frame_norm(f);
+    const float *src = f->data + (size_t)bin * 3;
+    size_t step = (size_t)f->bins * 3;
+    for (size_t i = 0; i < n; i++, src += step) {
+        out[3 * i + 0] = src[0] * norm;
+        out[3 * i + 1] = src[1] * norm;
+        out[3 * i + 2] = src[2] * norm;
+    }
+}
+
+static int frame_count(const struct ptpb_film *f, int every)
+{
+    return f->windowed && every > 0 ? (f->bins + every - 1) / every : 0;
+}
+
+/* The common frame scale: auto scale over a strided sample of all written frames. */
+static double frames_auto_scale(const struct ptpb_film *f, int every)
+{
+    size_t n_pix = (size_t)f->width * f->height;
+    size_t total = n_pix * (size_t)frame_count(f, every);
+    size_t stride = total > AUTO_SAMPLE_CAP ? (total + AUTO_SAMPLE_CAP - 1) / AUTO_SAMPLE_CAP : 1;
+    float *s = malloc((total / stride + 1) * 3 * sizeof(float));
+    if (!s)
+        return 1.0;
+    float norm = (float)frame_norm(f);
+    size_t m = 0;
+    for (size_t k = 0; k < total; k += stride) {
+        size_t pixel = k % n_pix, bin = k / n_pix * (size_t)every;
+        const float *p = f->data + (pixel * (size_t)f->bins + bin) * 3;
+        for (int c = 0; c < 3; c++)
+            s[3 * m + c] = p[c] * norm;
+        m++;
+    }
+    double scale = tonemap_auto_scale(s, m, 3, AUTO_PERCENTILE);
+    free(s);
+    return scale;
+}
+
+static ptpb_status write_frames(const struct ptpb_film *f, struct image_buffers *b, const char *dir,
+                                int every, double scale)
+{
+    ptpb_status st = PTPB_OK;
+    for (int bin = 0; bin < f->bins && st == PTPB_OK; bin += every) {
+        char stem[32];
+        snprintf(stem, sizeof stem, "frame_%04d", bin);
+        extract_frame(f, bin, b->rgb);
+        st = write_image_pair(f, b, dir, stem, scale);
+    }
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* meta.json */
+
+struct exposure_info {
+    double steady_scale, frames_scale;
+    int frames_written;
+};
+
+static cJSON *meta_units(void)
+{
+    cJSON *u = cJSON_CreateObject();
+    cJSON_AddStringToObject(u, "time", "ns");
+    cJSON_AddStringToObject(u, "length", "m");
+    cJSON_AddStringToObject(u, "transient", "radiance integrated over each bin, W sr^-1 m^-2 ns");
+    cJSON_AddStringToObject(u, "frames", "mean radiance over the bin, W sr^-1 m^-2");
+    cJSON_AddStringToObject(u, "steady", "radiance integrated over all times (pulse: steady-state radiance)");
+    return u;
+}
+
+static cJSON *meta_time(const struct ptpb_film *f)
+{
+    cJSON *t = cJSON_CreateObject();
+    cJSON_AddNumberToObject(t, "t_min_ns", f->t_min_ns);
+    cJSON_AddNumberToObject(t, "t_max_ns", f->t_max_ns);
+    cJSON_AddNumberToObject(t, "bins", f->bins);
+    cJSON_AddNumberToObject(t, "bin_width_ns", f->bin_ns);
+    cJSON_AddBoolToObject(t, "unwarp", f->unwarp);
+    cJSON_AddBoolToObject(t, "windowed", f->windowed);
+    cJSON_AddStringToObject(t, "bin_centers_note",
+                            f->windowed ? "bin i covers [t_min_ns + i * bin_width_ns, t_min_ns + (i + 1) * bin_width_ns); "
+                                          "its centre is t_min_ns + (i + 0.5) * bin_width_ns"
+                                        : "steady render: one bin holding all times");
+    cJSON_AddStringToObject(t, "time_origin_note",
+                            f->unwarp ? "unwarped: time of the light subpath only (camera subpath time left out)"
+                                      : "time of flight from emission (t = 0) to the sensor");
+    return t;
+}
+
+static cJSON *meta_shape(const struct ptpb_film *f)
+{
+    int dims[4] = {f->height, f->width, f->bins, 3};
+    return cJSON_CreateIntArray(dims, 4);
+}
+
+static double mean_samples(const struct ptpb_film *f)
+{
+    size_t n = (size_t)f->width * f->height;
+    if (!f->samples || n == 0)
+        return 0.0;
+    double sum = 0.0;
+    for (size_t i = 0; i < n; i++)
+        sum += f->samples[i];
+    return sum / (double)n;
+}
+
+/* A JSON number when exact in a double, else a decimal string. */
+static void add_u64(cJSON *o, const char *key, uint64_t v)
+{
+    if (v <= ((uint64_t)1 << 53)) {
+        cJSON_AddNumberToObject(o, key, (double)v);
+    } else {
+        char s[24];
+        snprintf(s, sizeof s, "%llu", (unsigned long long)v);
+        cJSON_AddStringToObject(o, key, s);
+    }
+}
+
+static cJSON *meta_exposure(const ptpb_output_options *o, const struct exposure_info *x)
+{
+    cJSON *e = cJSON_CreateObject();
+    cJSON_AddNumberToObject(e, "exposure_ev", o->exposure_ev);
+    cJSON_AddBoolToObject(e, "auto_exposure", o->auto_exposure);
+    cJSON_AddNumberToObject(e, "percentile", AUTO_PERCENTILE);
+    cJSON_AddNumberToObject(e, "steady_png_scale", x->steady_scale);
+    if (x->frames_written)
+        cJSON_AddNumberToObject(e, "frames_png_scale", x->frames_scale);
+    cJSON_AddStringToObject(e, "note",
+                            "png = round(255 * srgb(clamp(scale * linear, 0, 1))); scale = 2^exposure_ev * (auto_exposure ? "
+                            "1 / (percentile of the channel maxima of the non-zero pixels) : 1); one scale for all frames");
+    return e;
+}
+
+static void meta_stats(cJSON *m, const struct ptpb_film *f)
+{
+    cJSON_AddNumberToObject(m, "samples_per_pixel", mean_samples(f));
+    cJSON_AddNumberToObject(m, "wall_time_s", f->wall_s);
+    add_u64(m, "seed", f->seed);
+    cJSON_AddNumberToObject(m, "threads", f->threads);
+    cJSON_AddBoolToObject(m, "interrupted", f->interrupted);
+    cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);
+}
+
+static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, const ptpb_output_options *o,
+                         const struct exposure_info *x)
+{
+    cJSON *m = cJSON_CreateObject();
+    cJSON_AddStringToObject(m, "version", PTPB_VERSION);
+    cJSON_AddItemToObject(m, "units", meta_units());
+    cJSON_AddItemToObject(m, "time", meta_time(f));
+    cJSON_AddItemToObject(m, "shape", meta_shape(f));
+    cJSON_AddStringToObject(m, "layout", "(H, W, T, 3) float32, C order");
+    meta_stats(m, f);
+    if (s)
+        cJSON_AddStringToObject(m, "integrator", s->integrator.type);
+    if (o->command_line)
+        cJSON_AddStringToObject(m, "command_line", o->command_line);
+    cJSON_AddNumberToObject(m, "frames_every", o->frames_every);
+    cJSON_AddNumberToObject(m, "frames_written", x->frames_written);
+    cJSON_AddItemToObject(m, "exposure", meta_exposure(o, x));
+    if (s && s->root)
+        cJSON_AddItemToObject(m, "settings", cJSON_Duplicate(s->root, 1));
+    return m;
+}
+
+static ptpb_status write_meta(const struct ptpb_film *f, const struct ptpb_scene *s, const ptpb_output_options *o,
+                              const struct exposure_info *x, const char *dir)
+{
+    char path[PATH_MAX];
+    ptpb_status st = join(path, dir, "meta.json");
+    if (st != PTPB_OK)
+        return st;
+    cJSON *m = meta_build(f, s, o, x);
+    char *text = m ? cJSON_Print(m) : NULL;
+    cJSON_Delete(m);
+    if (!text)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory building meta.json", path);
+    size_t len = strlen(text);
+    char *buf = realloc(text, len + 2);
+    if (!buf) {
+        free(text);
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory building meta.json", path);
+    }
+    buf[len] = '\n';
+    st = file_write_atomic(path, buf, len + 1);
+    free(buf);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Driver */
+
+static ptpb_status write_transient(const struct ptpb_film *f, const char *dir)
+{
+    char path[PATH_MAX];
+    size_t shape[4] = {(size_t)f->height, (size_t)f->width, (size_t)f->bins, 3};
+    ptpb_status st = join(path, dir, "transient.npy");
+    return st == PTPB_OK ? npy_write_f32(path, f->data, 4, shape) : st;
+}
+
+static ptpb_status write_steady(const struct ptpb_film *f, const ptpb_output_options *o, struct image_buffers *b,
+                                const char *dir, struct exposure_info *x)
+{
+    size_t n = (size_t)f->width * f->height * 3;
+    for (size_t i = 0; i < n; i++)
+        b->rgb[i] = (float)f->steady[i];
+    x->steady_scale = exp2(o->exposure_ev);
+    if (o->auto_exposure)
+        x->steady_scale *= tonemap_auto_scale(b->rgb, n / 3, 3, AUTO_PERCENTILE);
+    return write_image_pair(f, b, dir, "steady", x->steady_scale);
+}
+
+static ptpb_status write_all_frames(const struct ptpb_film *f, const ptpb_output_options *o, struct image_buffers *b,
+                                    const char *dir, struct exposure_info *x)
+{
+    int every = f->windowed ? o->frames_every : 0;
+    char frames_dir[PATH_MAX];
+    ptpb_status st = join(frames_dir, dir, "frames");
+    if (st == PTPB_OK && every > 0)
+        st = make_one_dir(frames_dir, frames_dir);
+    if (st == PTPB_OK)
+        st = remove_stale_frames(frames_dir, every, f->bins);
+    if (st != PTPB_OK || every <= 0)
+        return st;
+    x->frames_scale = exp2(o->exposure_ev);
+    if (o->auto_exposure)
+        x->frames_scale *= frames_auto_scale(f, every);
+    x->frames_written = frame_count(f, every);
+    return write_frames(f, b, frames_dir, every, x->frames_scale);
+}
+
+static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_options *o, const char *dir)
+{
+    if (!f || !dir)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: no film or no directory");
+    if (f->width <= 0 || f->height <= 0 || f->bins <= 0 || !f->data || !f->steady)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: empty film (%d x %d x %d)", f->width, f->height, f->bins);
+    if (o->frames_every < 0)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: frames_every must be >= 0, got %d", o->frames_every);
+    if (!isfinite(o->exposure_ev))
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: exposure_ev must be finite");
+    return PTPB_OK;
+}
+
+ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
+                               const char *dir)
+{
+    ptpb_output_options defaults;
+    if (!opts) {
+        ptpb_output_options_default(&defaults);
+        opts = &defaults;
+    }
+    ptpb_status st = check_args(film, opts, dir);
+    if (st == PTPB_OK)
+        st = make_dirs(dir);
+    if (st == PTPB_OK)
+        st = write_transient(film, dir);
+    struct image_buffers b = {NULL, NULL};
+    if (st == PTPB_OK)
+        st = buffers_alloc(&b, (size_t)film->width * film->height);
+    struct exposure_info x = {1.0, 1.0, 0};
+    if (st == PTPB_OK)
+        st = write_steady(film, opts, &b, dir, &x);
+    if (st == PTPB_OK)
+        st = write_all_frames(film, opts, &b, dir, &x);
+    buffers_free(&b);
+    if (st == PTPB_OK)
+        st = write_meta(film, scene, opts, &x, dir);
+    return st;
+}

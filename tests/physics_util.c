@@ -1,0 +1,155 @@
+/* physics_util.c - see physics_util.h. */
+#include "physics_util.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+ptpb_scene *phys_load(const char *json, const char *const *overrides, int n_overrides)
+{
+    char path[] = "/tmp/ptpb_test_XXXXXX.json";
+    int fd = mkstemps(path, 5);
+    if (fd < 0 || write(fd, json, strlen(json)) != (ssize_t)strlen(json)) {
+        perror("phys_load");
+        exit(2);
+    }
+    close(fd);
+    ptpb_scene *s = NULL;
+    if (ptpb_scene_load(path, overrides, n_overrides, NULL, &s) != PTPB_OK) {
+        fprintf(stderr, "phys_load: %s\n", ptpb_error_message());
+        exit(2);
+    }
+    unlink(path);
+    return s;
+}
+
+void phys_render_stats(ptpb_scene *scene, int runs, uint64_t seed0, struct phys_stats *out)
+{
+    double *sum = NULL, *sum2 = NULL;
+    out->run_data = NULL;
+    out->runs = runs;
+    size_t n = 0, np = 0;
+    for (int k = 0; k < runs; k++) {
+        ptpb_render_options o;
+        ptpb_render_options_default(&o);
+        o.seed_set = 1;
+        o.seed = seed0 + (uint64_t)k;
+        o.quiet = 1;
+        ptpb_film *f;
+        if (ptpb_render(scene, &o, &f) != PTPB_OK) {
+            fprintf(stderr, "render: %s\n", ptpb_error_message());
+            exit(2);
+        }
+        if (!sum) {
+            ptpb_film_dims(f, &out->w, &out->h, &out->bins);
+            n = (size_t)out->w * out->h * out->bins * 3;
+            np = (size_t)out->w * out->h * 3;
+            sum = calloc(n, sizeof *sum);
+            sum2 = calloc(n, sizeof *sum2);
+            out->steady_mean = calloc(np, sizeof(double));
+        }
+        const float *d = ptpb_film_data(f);
+        for (size_t i = 0; i < n; i++) {
+            sum[i] += d[i];
+            sum2[i] += (double)d[i] * d[i];
+        }
+        if (!out->run_data)
+            out->run_data = calloc(n * (size_t)runs, sizeof(double));
+        for (size_t i = 0; i < n; i++)
+            out->run_data[(size_t)k * n + i] = d[i];
+        const double *st = ptpb_film_steady(f);
+        for (size_t i = 0; i < np; i++)
+            out->steady_mean[i] += st[i] / runs;
+        ptpb_film_destroy(f);
+    }
+    for (size_t i = 0; i < n; i++) {
+        double m = sum[i] / runs, var = fmax(0.0, sum2[i] / runs - m * m) * runs / (runs - 1.0);
+        sum[i] = m;
+        sum2[i] = sqrt(var / runs);
+    }
+    out->mean = sum;
+    out->se = sum2;
+}
+
+void phys_stats_free(struct phys_stats *s)
+{
+    free(s->mean);
+    free(s->se);
+    free(s->steady_mean);
+    free(s->run_data);
+}
+
+void phys_group_stats(const struct phys_stats *s, const int *group, int n_groups, double *mean, double *se)
+{
+    size_t n = (size_t)s->w * s->h * s->bins * 3;
+    double *acc = calloc((size_t)n_groups, sizeof *acc);
+    int *nonzero = calloc((size_t)n_groups, sizeof *nonzero);
+    for (int g = 0; g < n_groups; g++)
+        mean[g] = se[g] = 0;
+    for (int k = 0; k < s->runs; k++) {
+        for (int g = 0; g < n_groups; g++)
+            acc[g] = 0;
+        for (size_t i = 0; i < n; i++)
+            if (group[i] >= 0)
+                acc[group[i]] += s->run_data[(size_t)k * n + i];
+        for (int g = 0; g < n_groups; g++) {
+            mean[g] += acc[g];
+            se[g] += acc[g] * acc[g];
+            nonzero[g] += acc[g] != 0;
+        }
+    }
+    for (int g = 0; g < n_groups; g++) {
+        double m = mean[g] / s->runs, var = fmax(0.0, se[g] / s->runs - m * m) * s->runs / (s->runs - 1.0);
+        mean[g] = m;
+        se[g] = sqrt(var / s->runs);
+        /* too few runs saw this cell for a standard error: unresolved */
+        if (2 * nonzero[g] < s->runs)
+            se[g] = INFINITY;
+    }
+    free(acc);
+    free(nonzero);
+}
+
+int phys_compare(const char *what, const double *mean, const double *se, const double *ref,
+                 const double *qerr, int n, double z_max, double *chi2)
+{
+    int fails = 0, worst = -1, counted = 0, skipped = 0;
+    double worst_z = 0, z2 = 0, ref_total = 0, ref_skipped = 0;
+    for (int i = 0; i < n; i++) {
+        ref_total += fabs(ref[i]);
+        if (isinf(se[i])) {
+            skipped++;
+            ref_skipped += fabs(ref[i]);
+            continue;
+        }
+        double tol = z_max * se[i] + (qerr ? qerr[i] : 0.0) + 1e-12;
+        double diff = fabs(mean[i] - ref[i]);
+        if (diff > tol)
+            fails++;
+        double z = diff / tol * z_max;
+        if (z > worst_z) {
+            worst_z = z;
+            worst = i;
+        }
+        if (se[i] > 0) {
+            double zz = fmax(0.0, diff - (qerr ? qerr[i] : 0.0)) / se[i];
+            z2 += zz * zz;
+            counted++;
+        }
+    }
+    if (chi2)
+        *chi2 = counted ? z2 / counted : 0.0;
+    /* unresolved cells may hold only a sliver of the reference */
+    if (ref_skipped > 0.01 * ref_total) {
+        printf("%s: %d unresolved cells hold %.2f%% of the reference\n", what, skipped, 100 * ref_skipped / ref_total);
+        fails++;
+    }
+    if (worst >= 0)
+        printf("%s: %d cells, worst cell %d: mean %.6g ref %.6g se %.3g (%.2f of the %.1f-sigma tolerance), "
+               "mean z^2 %.3f, %d unresolved, %d failing\n",
+               what, n, worst, mean[worst], ref[worst], se[worst], worst_z / z_max, z_max,
+               counted ? z2 / counted : 0.0, skipped, fails);
+    return fails;
+}

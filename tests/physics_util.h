@@ -1,0 +1,34 @@
+/* physics_util.h - helpers for the whole-renderer physics tests: load a scene from a JSON
+ * string, render it K times with independent seeds, and compare the mean against a
+ * reference with tolerances derived from the spread between runs. */
+#ifndef PTPB_TESTS_PHYSICS_UTIL_H
+#define PTPB_TESTS_PHYSICS_UTIL_H
+
+#include "ptpb.h"
+
+/* Write json to a temporary file and load it (overrides may be NULL). Aborts on error. */
+ptpb_scene *phys_load(const char *json, const char *const *overrides, int n_overrides);
+
+/* Mean and standard error of the mean over K renders with seeds seed0 .. seed0+K-1.
+ * Both arrays: H * W * T * 3 (malloc'ed; caller frees). */
+struct phys_stats {
+    int w, h, bins;
+    double *mean, *se;        /* per cell */
+    double *steady_mean;      /* H * W * 3 */
+    int runs;
+    double *run_data;         /* runs x cells, each run's film */
+};
+void phys_render_stats(ptpb_scene *scene, int runs, uint64_t seed0, struct phys_stats *out);
+void phys_stats_free(struct phys_stats *s);
+/* Sums of cells into groups (group[i] in [0, n_groups) or -1 to skip), formed per run,
+ * then mean and standard error over the runs: correct whatever the correlation between
+ * the cells of one run (e.g. the bins of one pixel). mean, se: n_groups each. */
+void phys_group_stats(const struct phys_stats *s, const int *group, int n_groups, double *mean, double *se);
+
+/* Compare cells: |mean - ref| <= z_max * se + qerr (qerr: the reference's own quadrature
+ * error estimate). Returns the number of failing cells, prints the worst; *chi2 the mean
+ * of z^2 over the cells with se > 0. */
+int phys_compare(const char *what, const double *mean, const double *se, const double *ref,
+                 const double *qerr, int n, double z_max, double *chi2);
+
+#endif
