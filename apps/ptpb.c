@@ -77,7 +77,7 @@ static const char usage_render[] =
     "  --memory-limit GIB    refuse a film larger than GIB GiB (gibibytes, 2^30 bytes),\n"
     "                        GIB > 0 (default: half of the physical memory)\n"
     "  --no-progress         no progress bar (it is shown only when stderr is a terminal)\n"
-    "  -q, --quiet           do not print where the outputs went\n"
+    "  -q, --quiet           print nothing but errors and warnings\n"
     "  -h, --help            show this help\n"
     "\n"
     "Ctrl-C stops after the current pass and writes what was rendered (meta.json marks it\n"
@@ -495,6 +495,7 @@ static void render_options(const struct cli *c, ptpb_render_options *ro)
         ro->memory_limit_bytes = c->memory_gib * GIB;
     ro->progress = isatty(STDERR_FILENO) && !c->no_progress;
     ro->interrupt = &interrupt_flag;
+    ro->quiet = c->quiet;
 }
 
 static int render_status_exit(ptpb_status st)

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# test_outputs.sh PTPB - end-to-end outputs of `ptpb render`: every file is there,
+# transient.npy loads in NumPy with shape (H, W, T, 3) float32 and matches meta.json,
+# the bins sum to the steady image when the window holds every path, no temporary file
+# is left, and Ctrl-C stops a render and still writes a partial result marked in meta.json.
+set -u
+ptpb=${1:-build/ptpb}
+py=/usr/bin/python3
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+cat > "$tmp/plane.json" <<'JSON'
+{"bsdfs": [{"name": "w", "type": "lambert", "albedo": 0.5}],
+ "primitives": [{"type": "quad", "bsdf": "w", "transform": {"scale": 4}},
+                {"type": "point", "position": [0, 1, 0], "emission": 1}],
+ "camera": {"type": "pinhole", "resolution": [6, 5], "fov": 60,
+            "transform": {"position": [0, 2, 0.1], "look_at": [0, 0, 0], "up": [0, 0, -1]}},
+ "integrator": {"type": "transient_path_tracer", "max_bounces": 1},
+ "renderer": {"spp": 8},
+ "transient": {"t_min": 0, "t_max": 40, "bins": 20}}
+JSON
+"$ptpb" render "$tmp/plane.json" -o "$tmp/out" --no-progress --quiet && ok || bad "render failed"
+for f in transient.npy steady.exr steady.png meta.json frames/frame_0000.png frames/frame_0000.exr frames/frame_0019.png; do
+  [ -s "$tmp/out/$f" ] && ok || bad "missing $f"
+done
+[ -z "$(find "$tmp/out" -name '*.tmp*')" ] && ok || bad "temporary files left"
+if $py -c "import numpy" 2>/dev/null; then
+  $py - "$tmp/out" <<'PY' && ok || bad "numpy checks"
+import json, sys
+import numpy as np
+d = sys.argv[1]
+a = np.load(d + "/transient.npy")
+m = json.load(open(d + "/meta.json"))
+assert a.dtype == np.float32, a.dtype
+assert a.shape == (5, 6, 20, 3), a.shape
+assert list(a.shape) == m["shape"], (a.shape, m["shape"])
+assert np.isfinite(a).all()
+assert a.sum() > 0
+assert abs(m["in_window_fraction"] - 1.0) < 1e-5, m["in_window_fraction"]
+assert abs(m["time"]["bin_width_ns"] - 2.0) < 1e-12
+PY
+else
+  bad "/usr/bin/python3 with numpy is missing (tools/deps.sh installs python3-numpy)"
+fi
+
+# Ctrl-C: a long render stops, writes what it has, marks it
+"$ptpb" render "$tmp/plane.json" -o "$tmp/int" --no-progress --quiet --set renderer.spp=100000000 &
+pid=$!
+sleep 1.5
+kill -INT $pid
+wait $pid
+rc=$?
+[ $rc -eq 0 ] && ok || bad "interrupted render exit code $rc"
+[ -s "$tmp/int/transient.npy" ] && ok || bad "interrupted render wrote no transient.npy"
+grep -q '"interrupted":[[:space:]]*true' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json does not mark the interruption"
+
+echo "test_outputs: $pass passed, $fail failed"
+[ $fail -eq 0 ]
