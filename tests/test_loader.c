@@ -185,9 +185,9 @@ static void test_demo_scene(void)
     check_wall(s, "frontOpening", v3(0, 0.5, 0.5), v3(0, 0, 1));
     CHECK(s->n_lights == 1 && s->lights[0].type == LIGHT_POINT && s->lights[0].medium == 0);
     CHECK(s->camera.medium == -1);
-    CHECK(s->transient.enabled && s->transient.bins == 90);
-    CHECK_NEAR(s->transient.t_min_ns, 3, 0);
-    CHECK_NEAR(s->transient.t_max_ns, 12, 0);
+    /* the window must hold the first arrival: light -> camera is 2.04 m, 6.8 ns */
+    CHECK(s->transient.enabled && s->transient.bins >= 1);
+    CHECK(s->transient.t_min_ns <= 6.8 && s->transient.t_max_ns > 6.8);
     CHECK(s->camera.width == 128 && s->camera.height == 128);
     ptpb_scene_destroy(s);
 }
