@@ -82,7 +82,7 @@ struct result {
 static struct result run_case(const char *name, double eta, const char *profile, const char *unwarp)
 {
     int quick = check_quick();
-    int runs = quick ? 12 : 32, spp = quick ? 8 : 32;
+    int runs = quick ? 20 : 32, spp = quick ? 6 : 32;
     char json[4096];
     snprintf(json, sizeof json, scene_fmt, eta, profile, spp, unwarp);
     ptpb_scene *s = phys_load(json, NULL, 0);

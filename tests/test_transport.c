@@ -64,9 +64,10 @@ static void test_plane(const char *unwarp)
 {
     char json[4096];
     snprintf(json, sizeof json, plane_fmt, unwarp);
-    ptpb_scene *s = phys_load(json, NULL, 0);
+    const char *quick[] = {"renderer.spp=8"};
+    ptpb_scene *s = phys_load(json, quick, check_quick());
     struct phys_stats st;
-    int runs = check_quick() ? 8 : 24;
+    int runs = 24;
     phys_render_stats(s, runs, 77, &st);
     size_t n = (size_t)st.w * st.h * st.bins * 3;
     double *r1 = malloc(n * 8), *r2 = malloc(n * 8), *q = malloc(n * 8);
@@ -101,26 +102,35 @@ static void test_plane(const char *unwarp)
      * standard errors of the per-run means (plus the reference's binning error) */
     double dt = (s->transient.t_max_ns - s->transient.t_min_ns) / T, worst = 0;
     size_t cells = n;
+    double *m0k = malloc(st.runs * 8), *m1k = malloc(st.runs * 8);
     for (int p = 0; p < np; p++) {
-        double rm0 = 0, rm1 = 0, mt = 0, mt2 = 0;
+        double rm0 = 0, rm1 = 0, M0 = 0, M1 = 0;
         for (int j = 0; j < T; j++) {
             size_t i = ((size_t)p * T + j) * 3 + 1;
             double tc = s->transient.t_min_ns + (j + 0.5) * dt;
             rm0 += r2[i], rm1 += r2[i] * tc;
         }
         for (int k = 0; k < st.runs; k++) {
-            double m0 = 0, m1 = 0;
+            m0k[k] = m1k[k] = 0;
             for (int j = 0; j < T; j++) {
                 double v = st.run_data[(size_t)k * cells + ((size_t)p * T + j) * 3 + 1];
-                m0 += v, m1 += v * (s->transient.t_min_ns + (j + 0.5) * dt);
+                m0k[k] += v, m1k[k] += v * (s->transient.t_min_ns + (j + 0.5) * dt);
             }
-            double tk = m0 > 0 ? m1 / m0 : 0;
-            mt += tk / st.runs, mt2 += tk * tk / st.runs;
+            M0 += m0k[k], M1 += m1k[k];
         }
-        double se_t = sqrt(fmax(0.0, mt2 - mt * mt) / (st.runs - 1.0));
-        double z = fabs(mt - rm1 / rm0) / (se_t + 1e-3 * dt);
+        /* ratio of the pooled moments; its standard error by the jackknife over runs */
+        double theta = M1 / M0, jm = 0, jv = 0;
+        for (int k = 0; k < st.runs; k++)
+            jm += (M1 - m1k[k]) / (M0 - m0k[k]) / st.runs;
+        for (int k = 0; k < st.runs; k++) {
+            double d = (M1 - m1k[k]) / (M0 - m0k[k]) - jm;
+            jv += d * d;
+        }
+        double se_t = sqrt(jv * (st.runs - 1.0) / st.runs);
+        double z = fabs(theta - rm1 / rm0) / (se_t + 1e-3 * dt);
         worst = fmax(worst, z);
     }
+    free(m0k), free(m1k);
     printf("diffuse plane (unwarp %s): worst mean arrival time deviation %.2f standard errors\n", unwarp, worst);
     CHECK(worst < 5.0);
     free(gp), free(gb), free(pm), free(ps), free(pr), free(pq), free(bm), free(bs), free(br), free(bq);
@@ -149,7 +159,8 @@ static const char *furnace =
 
 static void test_furnace(void)
 {
-    ptpb_scene *s = phys_load(furnace, NULL, 0);
+    const char *quick[] = {"renderer.spp=16"};
+    ptpb_scene *s = phys_load(furnace, quick, check_quick());
     /* every wall must face into the box for the furnace to hold */
     for (int i = 0; i < s->n_shapes; i++) {
         vec3 c = v3(0, 0, 0), p, n;
@@ -158,7 +169,7 @@ static void test_furnace(void)
         CHECK(v3_dot(n, v3_sub(c, p)) > 0);
     }
     struct phys_stats st;
-    int runs = check_quick() ? 6 : 16;
+    int runs = 16;
     phys_render_stats(s, runs, 5, &st);
     int n = st.w * st.h * 3;
     double *one = malloc(n * 8), *se = malloc(n * 8), *mean = malloc(n * 8);
