@@ -157,10 +157,10 @@ static const char *furnace =
     " \"integrator\": {\"type\": \"transient_path_tracer\", \"max_bounces\": 100000},"
     " \"renderer\": {\"spp\": 64}}";
 
-static void test_furnace(void)
+static void test_furnace(const char *sigma_s)
 {
-    const char *quick[] = {"renderer.spp=16"};
-    ptpb_scene *s = phys_load(furnace, quick, check_quick());
+    const char *sets[] = {sigma_s, "renderer.spp=16"};
+    ptpb_scene *s = phys_load(furnace, sets, 1 + check_quick());
     /* every wall must face into the box for the furnace to hold */
     for (int i = 0; i < s->n_shapes; i++) {
         vec3 c = v3(0, 0, 0), p, n;
@@ -178,7 +178,7 @@ static void test_furnace(void)
         mean[i] = st.mean[i]; /* one bin: steady */
         se[i] = st.se[i];
     }
-    CHECK(phys_compare("furnace", mean, se, one, NULL, n, 5.0, NULL) == 0);
+    CHECK(phys_compare(sigma_s, mean, se, one, NULL, n, 5.0, NULL) == 0);
     free(one), free(se), free(mean);
     phys_stats_free(&st);
     ptpb_scene_destroy(s);
@@ -263,7 +263,9 @@ int main(void)
 {
     test_plane("false");
     test_plane("true");
-    test_furnace();
+    test_furnace("media[0].sigma_s=[0.8, 1.0, 1.3]");
+    /* strongly chromatic: only spectral MIS over whole paths keeps this one tame */
+    test_furnace("media[0].sigma_s=[0.3, 1.5, 6.0]");
     test_bins_and_profiles();
     return check_summary("test_transport");
 }

@@ -31,7 +31,10 @@
 struct path {
     vec3 o, d;
     struct region reg;
-    rgb beta;
+    rgb beta;          /* throughput / pdf: thr / avg(dpdf) */
+    rgb thr;           /* product of path values over the pdfs that do not depend on colour */
+    rgb dpdf;          /* per channel: product of the free-flight pdfs (spectral MIS) */
+    int hero;          /* colour channel that drives free flight on this path */
     double opl;        /* camera -> current vertex, metres */
     double opl_first;  /* camera -> first non-specular vertex (unwarp), metres */
     int have_first;
@@ -49,6 +52,28 @@ struct tracer {
     int unwarp;
     int max_bounces, rr_depth;
 };
+
+/* Multiply the throughput by w (a value over a colour-independent pdf). */
+static void path_scale(struct path *p, rgb w)
+{
+    p->thr = rgb_mul(p->thr, w);
+    p->beta = rgb_mul(p->beta, w);
+}
+
+/* A free-flight outcome: value f and per-channel pdfs; renormalised to stay in range. */
+static void path_flight(struct path *p, rgb f, rgb pdf)
+{
+    p->thr = rgb_mul(p->thr, f);
+    p->dpdf = rgb_mul(p->dpdf, pdf);
+    double norm = rgb_max(p->dpdf);
+    if (!(norm > 0)) {
+        p->beta = p->thr = rgb_gray(0);
+        return;
+    }
+    p->dpdf = rgb_scale(p->dpdf, 1.0 / norm);
+    p->thr = rgb_scale(p->thr, 1.0 / norm);
+    p->beta = rgb_scale(p->thr, 1.0 / rgb_avg(p->dpdf));
+}
 
 static void deposit(const struct tracer *t, const struct path *p, double opl_total, rgb v, const struct light *l)
 {
@@ -169,7 +194,7 @@ static int russian_roulette(const struct tracer *t, struct path *p)
     double q = fmin(0.95, rgb_max(p->beta));
     if (rng_uniform(t->r) >= q)
         return 0;
-    p->beta = rgb_scale(p->beta, 1.0 / q);
+    path_scale(p, rgb_gray(1.0 / q));
     return 1;
 }
 
@@ -200,9 +225,9 @@ static int medium_segment(const struct tracer *t, struct path *p, double tmax)
     int can_scatter = p->events + 1 <= t->max_bounces && rgb_max(m->sigma_s) > 0;
     if (can_scatter)
         equiangular_medium(t, p, m, tmax);
-    struct medium_sample ms;
-    medium_sample_distance(m, tmax, t->r, &ms);
-    p->beta = rgb_mul(p->beta, ms.weight);
+    struct medium_sample_spectral ms;
+    medium_sample_distance_hero(m, tmax, p->hero, rng_uniform(t->r), &ms);
+    path_flight(p, ms.f, ms.pdf);
     if (!ms.scattered)
         return rgb_is_black(p->beta) ? -1 : 0;
     if (!can_scatter)
@@ -246,7 +271,7 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
     struct bsdf_sample bs;
     if (!bsdf_sample(b, h->n, wo, rng_uniform(t->r), rng_uniform(t->r), &bs))
         return 0;
-    p->beta = rgb_mul(p->beta, bs.weight);
+    path_scale(p, bs.weight);
     if (b->type != BSDF_NULL) {
         p->last_delta = bs.delta;
         p->last_pdf = bs.pdf;
@@ -269,7 +294,10 @@ static void trace_sample(const struct tracer *t, double u, double v)
     p.d = camera_ray_dir(&s->camera, t->px, t->py, u, v);
     p.reg.medium = s->camera.medium;
     p.reg.eta = region_medium_eta(s, s->camera.medium);
-    p.beta = rgb_gray(1.0);
+    p.beta = p.thr = p.dpdf = rgb_gray(1.0);
+    p.hero = (int)(rng_uniform(t->r) * 3.0);
+    if (p.hero > 2)
+        p.hero = 2;
     p.opl = p.opl_first = 0.0;
     p.have_first = 0;
     p.events = 0;

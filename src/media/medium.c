@@ -87,6 +87,32 @@ void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct 
     out->weight = p_pass > 0 ? rgb_scale(tr, 1.0 / p_pass) : rgb_gray(0);
 }
 
+void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
+                                 struct medium_sample_spectral *out)
+{
+    if (rgb_max(m->sigma_s) <= 0.0) {
+        out->scattered = 0;
+        out->t = tmax;
+        out->f = medium_transmittance(m, tmax);
+        out->pdf = rgb_gray(1.0);
+        return;
+    }
+    double sigma = rgb_channel(m->sigma_t, channel);
+    double t = sigma > 0 ? -log1p(-u) / sigma : INFINITY;
+    if (t < tmax) {
+        rgb tr = medium_transmittance(m, t);
+        out->scattered = 1;
+        out->t = t;
+        out->f = rgb_mul(tr, m->sigma_s);
+        out->pdf = rgb_mul(tr, m->sigma_t);
+        return;
+    }
+    out->scattered = 0;
+    out->t = tmax;
+    out->f = medium_transmittance(m, tmax);
+    out->pdf = out->f;
+}
+
 double medium_sample_delay_ns(const struct medium *m, rng *r)
 {
     switch (m->delay.type) {

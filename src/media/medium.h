@@ -48,6 +48,20 @@ struct medium_sample {
 };
 
 void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct medium_sample *out);
+
+/* Free flight driven by one colour channel (the path's hero channel, chosen once per
+ * path), reporting per channel the value f (tr * sigma_s at a scattering event, tr when
+ * passing) and the pdf each channel would have given the same outcome. A path that
+ * multiplies f and pdf over its segments and divides by the average pdf product is the
+ * balance-heuristic combination of the three channels' samplers over the whole path
+ * (spectral MIS), so strongly chromatic media do not blow weights up. */
+struct medium_sample_spectral {
+    int scattered;
+    double t;
+    rgb f, pdf;
+};
+void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
+                                 struct medium_sample_spectral *out);
 /* Density of a scattering event at distance t under medium_sample_distance (per metre). */
 double medium_distance_pdf(const struct medium *m, double t);
 /* Transmittance over distance d. */
