@@ -63,7 +63,7 @@ static const char usage_render[] =
     "options:\n"
     "  -o, --output DIR      output directory (required)\n"
     "  --set KEY.PATH=VALUE  override a scene setting before it is read, e.g.\n"
-    "                        --set renderer.spp=64 --set transient.t_max_ns=20; VALUE is\n"
+    "                        --set renderer.spp=64 --set transient.t_max=20; VALUE is\n"
     "                        parsed as JSON, else taken as a string; may be repeated\n"
     "  --threads N           worker threads, N >= 1 (default: the scene's renderer.threads,\n"
     "                        else all cores); the image does not depend on N\n"

@@ -262,7 +262,8 @@ static void test_atomic(void)
         fclose(f);
     CHECK(count_tmp_files(tmpdir) == 0);
 
-    const char *bad[4] = {tpath("missing/x.npy"), tpath("missing/x.exr"), tpath("missing/x.png"), tpath("missing/x.txt")};
+    const char *bad[4] = {tpath("missing/x.npy"), tpath("missing/x.exr"), tpath("missing/x.png"),
+                          tpath("missing/x.txt")};
     float px[3] = {1, 2, 3};
     uint8_t px8[3] = {1, 2, 3};
     size_t shape[1] = {3};

@@ -266,7 +266,8 @@ static cJSON *meta_time(const struct ptpb_film *f)
     cJSON_AddBoolToObject(t, "unwarp", f->unwarp);
     cJSON_AddBoolToObject(t, "windowed", f->windowed);
     cJSON_AddStringToObject(t, "bin_centers_note",
-                            f->windowed ? "bin i covers [t_min_ns + i * bin_width_ns, t_min_ns + (i + 1) * bin_width_ns); "
+                            f->windowed ? "bin i covers [t_min_ns + i * bin_width_ns, "
+                                          "t_min_ns + (i + 1) * bin_width_ns); "
                                           "its centre is t_min_ns + (i + 0.5) * bin_width_ns"
                                         : "steady render: one bin holding all times");
     cJSON_AddStringToObject(t, "time_origin_note",
@@ -314,8 +315,9 @@ static cJSON *meta_exposure(const ptpb_output_options *o, const struct exposure_
     if (x->frames_written)
         cJSON_AddNumberToObject(e, "frames_png_scale", x->frames_scale);
     cJSON_AddStringToObject(e, "note",
-                            "png = round(255 * srgb(clamp(scale * linear, 0, 1))); scale = 2^exposure_ev * (auto_exposure ? "
-                            "1 / (percentile of the channel maxima of the non-zero pixels) : 1); one scale for all frames");
+                            "png = round(255 * srgb(clamp(scale * linear, 0, 1))); "
+                            "scale = 2^exposure_ev * (auto_exposure ? 1 / (percentile of the channel maxima "
+                            "of the non-zero pixels) : 1); one scale for all frames");
     return e;
 }
 
@@ -422,7 +424,8 @@ static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_optio
     if (!f || !dir)
         return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: no film or no directory");
     if (f->width <= 0 || f->height <= 0 || f->bins <= 0 || !f->data || !f->steady)
-        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: empty film (%d x %d x %d)", f->width, f->height, f->bins);
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: empty film (%d x %d x %d)", f->width, f->height,
+                         f->bins);
     if (o->frames_every < 0)
         return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: frames_every must be >= 0, got %d", o->frames_every);
     if (!isfinite(o->exposure_ev))
