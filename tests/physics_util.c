@@ -1,6 +1,13 @@
 /* physics_util.c - see physics_util.h. */
 #include "physics_util.h"
 
+#include "core/units.h"
+#include "film/film.h"
+#include "film/temporal.h"
+#include "lights/light.h"
+#include "media/medium.h"
+#include "scene/scene.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -153,3 +160,45 @@ int phys_compare(const char *what, const double *mean, const double *se, const d
                counted ? z2 / counted : 0.0, skipped, fails);
     return fails;
 }
+
+void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
+                                   double *out)
+{
+    const struct medium *m = &s->media[0];
+    const struct light *l = &s->lights[0];
+    const struct camera *cam = &s->camera;
+    struct ptpb_film *f;
+    film_create(cam->width, cam->height, &s->transient, &f);
+    for (int py = 0; py < cam->height; py++)
+        for (int px = 0; px < cam->width; px++) {
+            for (int a = 0; a < sub; a++)
+                for (int b = 0; b < sub; b++) {
+                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
+                    vec3 oc = v3_sub(l->position, cam->position);
+                    double delta = v3_dot(oc, d), D = v3_length(v3_sub(oc, v3_scale(d, delta)));
+                    double th0 = atan2(-delta, D), th1 = 0.5 * PTPB_PI, dth = (th1 - th0) / n;
+                    for (int i = 0; i < n; i++) {
+                        double th = th0 + (i + 0.5) * dth, sr = delta + D * tan(th);
+                        vec3 x = v3_madd(cam->position, d, sr);
+                        vec3 to_light = v3_sub(l->position, x);
+                        double r = v3_length(to_light);
+                        double ph = phase_eval(&m->phase, v3_dot(d, v3_scale(to_light, 1.0 / r)));
+                        rgb w = rgb_scale(rgb_mul(rgb_mul(m->sigma_s, l->intensity), rgb_exp_neg(m->sigma_t, sr + r)),
+                                          ph / D * dth / (sub * sub));
+                        double opl = m->ior * (s->transient.unwarp ? r : sr + r);
+                        if (k)
+                            film_deposit_kernel(f, px, py, units_opl_to_ns(opl), w, &l->profile, k->kernel, k->h_ns,
+                                                0.5, 0.25);
+                        else
+                            film_deposit(f, px, py, units_opl_to_ns(opl), w, &l->profile);
+                    }
+                }
+            f->samples[py * cam->width + px] = 1;
+        }
+    film_finish(f);
+    size_t cells = (size_t)cam->width * cam->height * f->bins * 3;
+    for (size_t i = 0; i < cells; i++)
+        out[i] = f->data[i];
+    ptpb_film_destroy(f);
+}
+

@@ -31,4 +31,20 @@ void phys_group_stats(const struct phys_stats *s, const int *group, int n_groups
 int phys_compare(const char *what, const double *mean, const double *se, const double *ref,
                  const double *qerr, int n, double z_max, double *chi2);
 
+/* Closed-form single scattering from the scene's first (point) light in its first
+ * (infinite, homogeneous) medium seen by the camera (which must sit in it), as a film
+ * (same layout as ptpb_film_data, values in double): for each camera ray
+ *   L = int sigma_s f_p I exp(-sigma_t (s + r)) / r^2 ds,  t = eta (s + r) / c
+ * (unwarped: eta r / c), by a midpoint rule in the equiangular angle with n steps, over
+ * sub x sub rays per pixel. Deposited with the film's own rules: histogram, or with a
+ * temporal kernel when k is given (a Gaussian profile then uses its mean emission time:
+ * only pulse and continuous profiles are exact with a kernel). */
+struct phys_kernel {
+    int kernel;   /* enum temporal_kernel */
+    double h_ns;
+};
+struct ptpb_scene;
+void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
+                                   double *out);
+
 #endif

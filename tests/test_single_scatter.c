@@ -36,44 +36,6 @@ static const char *scene_fmt =
     " \"renderer\": {\"spp\": %d, \"seed\": 1},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 30, \"bins\": 56, \"unwarp\": %s}}";
 
-/* Reference film for the scene (same layout as the film), sub x sub rays per pixel, n
- * steps in theta per ray. */
-static void reference(const struct ptpb_scene *s, int sub, int n, double *out)
-{
-    const struct medium *m = &s->media[0];
-    const struct light *l = &s->lights[0];
-    const struct camera *cam = &s->camera;
-    struct ptpb_film *f;
-    film_create(cam->width, cam->height, &s->transient, &f);
-    for (int py = 0; py < cam->height; py++)
-        for (int px = 0; px < cam->width; px++) {
-            for (int a = 0; a < sub; a++)
-                for (int b = 0; b < sub; b++) {
-                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
-                    vec3 oc = v3_sub(l->position, cam->position);
-                    double delta = v3_dot(oc, d), D = v3_length(v3_sub(oc, v3_scale(d, delta)));
-                    double th0 = atan2(-delta, D), th1 = 0.5 * PTPB_PI, dth = (th1 - th0) / n;
-                    for (int i = 0; i < n; i++) {
-                        double th = th0 + (i + 0.5) * dth, sr = delta + D * tan(th);
-                        vec3 x = v3_madd(cam->position, d, sr);
-                        vec3 to_light = v3_sub(l->position, x);
-                        double r = v3_length(to_light);
-                        double ph = phase_eval(&m->phase, v3_dot(d, v3_scale(to_light, 1.0 / r)));
-                        rgb w = rgb_scale(rgb_mul(rgb_mul(m->sigma_s, l->intensity), rgb_exp_neg(m->sigma_t, sr + r)),
-                                          ph / D * dth / (sub * sub));
-                        double opl = m->ior * (s->transient.unwarp ? r : sr + r);
-                        film_deposit(f, px, py, units_opl_to_ns(opl), w, &l->profile);
-                    }
-                }
-            f->samples[py * cam->width + px] = 1;
-        }
-    film_finish(f);
-    size_t cells = (size_t)cam->width * cam->height * f->bins * 3;
-    for (size_t i = 0; i < cells; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
-}
-
 struct result {
     double mean_time_ns; /* first moment of the summed time profile */
 };
@@ -91,8 +53,8 @@ static struct result run_case(const char *name, double eta, const char *profile,
     int w = st.w, h = st.h, T = st.bins;
     size_t cells = (size_t)w * h * T * 3;
     double *ref = malloc(cells * sizeof *ref), *ref2 = malloc(cells * sizeof *ref2);
-    reference(s, 6, 1500, ref);
-    reference(s, 12, 3000, ref2);
+    phys_single_scatter_reference(s, 6, 1500, NULL, ref);
+    phys_single_scatter_reference(s, 12, 3000, NULL, ref2);
     /* aggregate per (bin, channel) over pixels and per (pixel, channel) over bins; the
      * standard errors come from the spread of each run's sums */
     int nb = T * 3, npx = w * h * 3;

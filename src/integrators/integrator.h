@@ -28,6 +28,9 @@ struct integrator_desc {
      * film->interrupted when stopped early. */
     ptpb_status (*render)(struct ptpb_scene *scene, struct ptpb_film *film,
                           const struct render_context *ctx);
+    /* Optional: validate the method's keys when the scene is loaded (errors name the
+     * file and the JSON path, like the loader's). NULL = nothing to check. */
+    ptpb_status (*check)(const struct ptpb_scene *scene);
 };
 
 const struct integrator_desc *integrator_find(const char *name);

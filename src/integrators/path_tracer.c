@@ -16,6 +16,12 @@
  * (or the light, seen directly or through specular chains) is left out: the frame shows
  * when light reaches each point the camera sees.
  *
+ * "ptpt" (progressive transient path tracing, Jarabo et al. 2014) is the same tracer with
+ * temporal kernel density estimation: iteration i renders spp_per_iteration samples per
+ * pixel and deposits each contribution with a kernel of half-width T_i (ns), shrinking
+ * as T_{i+1} = T_i (i + alpha) / (i + 1) (default alpha 4/5, the 1D-kernel optimum); the
+ * film averages the iterations (Eq. 19 of Marco et al. 2019).
+ *
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
@@ -23,9 +29,12 @@
 
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "core/params.h"
 #include "core/units.h"
+#include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
+#include "photons/progressive.h"
 #include "scene/scene.h"
 
 struct path {
@@ -51,6 +60,9 @@ struct tracer {
     rng *r;
     int unwarp;
     int max_bounces, rr_depth;
+    int kernel_on;               /* PTPT: deposit with the temporal kernel */
+    enum temporal_kernel kernel;
+    double h_ns;                 /* its half-width this iteration */
 };
 
 /* Multiply the throughput by w (a value over a colour-independent pdf). */
@@ -80,6 +92,11 @@ static void deposit(const struct tracer *t, const struct path *p, double opl_tot
     if (!rgb_is_finite(v) || rgb_is_black(v))
         return;
     double opl = t->unwarp ? opl_total - p->opl_first : opl_total;
+    if (t->kernel_on) {
+        double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r);
+        film_deposit_kernel(t->film, t->px, t->py, units_opl_to_ns(opl), v, &l->profile, t->kernel, t->h_ns, u1, u2);
+        return;
+    }
     film_deposit(t->film, t->px, t->py, units_opl_to_ns(opl), v, &l->profile);
 }
 
@@ -342,39 +359,47 @@ static void render_tile(const struct tracer *base, int x0, int y0, int x1, int y
 
 #define TILE 8
 
+/* One pass: samples [s0, s1) of every pixel, tiles in parallel. Returns 1 if stopped. */
+static int render_pass(const struct tracer *base, const struct render_context *ctx, int s0, int s1,
+                       struct progress *prog, double *done)
+{
+    int w = base->s->camera.width, h = base->s->camera.height;
+    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
+    int stop = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
+    for (int i = 0; i < tiles; i++) {
+        int stop_now;
+#pragma omp atomic read
+        stop_now = stop;
+        if (stop_now)
+            continue;
+        if (render_should_stop(ctx)) {
+#pragma omp atomic write
+            stop = 1;
+            continue;
+        }
+        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
+        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
+        render_tile(base, x0, y0, x1, y1, s0, s1);
+        double add = (double)(x1 - x0) * (y1 - y0) * (s1 - s0);
+#pragma omp atomic
+        *done += add;
+        if (omp_get_thread_num() == 0)
+            progress_update(prog, *done);
+    }
+    return stop;
+}
+
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth};
-    int w = s->camera.width, h = s->camera.height, spp = s->renderer.spp;
-    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
-    int pass = spp < 4 ? spp : 4;
+    struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
+                          0, TEMPORAL_BOX, 0.0};
+    int spp = s->renderer.spp, pass = spp < 4 ? spp : 4, stop = 0;
     struct progress prog;
-    progress_begin(&prog, (double)w * h * spp, "samples", ctx->progress);
+    progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
-    int stop = 0;
-    for (int s0 = 0; s0 < spp && !stop; s0 += pass) {
-        int s1 = s0 + pass < spp ? s0 + pass : spp;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
-        for (int i = 0; i < tiles; i++) {
-            int stop_now;
-#pragma omp atomic read
-            stop_now = stop;
-            if (stop_now)
-                continue;
-            if (render_should_stop(ctx)) {
-#pragma omp atomic write
-                stop = 1;
-                continue;
-            }
-            int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
-            int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
-            render_tile(&base, x0, y0, x1, y1, s0, s1);
-#pragma omp atomic
-            done += (double)(x1 - x0) * (y1 - y0) * (s1 - s0);
-            if (omp_get_thread_num() == 0)
-                progress_update(&prog, done);
-        }
-    }
+    for (int s0 = 0; s0 < spp && !stop; s0 += pass)
+        stop = render_pass(&base, ctx, s0, s0 + pass < spp ? s0 + pass : spp, &prog, &done);
     progress_end(&prog, done);
     film->interrupted = stop;
     return PTPB_OK;
@@ -385,4 +410,83 @@ const struct integrator_desc integrator_transient_path_tracer = {
     "reference volumetric path tracer with NEE (MIS for area lights, equiangular for point lights)",
     NULL,
     render,
+    NULL,
+};
+
+/* ---------------------------------------------------------------- PTPT */
+
+/* Keys of "ptpt" (besides max_bounces, rr_depth):
+ *   iterations         -       64     progressive iterations
+ *   spp_per_iteration  -       1      camera samples per pixel per iteration
+ *   time_bandwidth     ns      4 bins kernel half-width T_1 of the first iteration
+ *   alpha              -       0.8    T_{i+1} = T_i (i + alpha) / (i + 1)
+ *   kernel             -       "box"  "box" | "epanechnikov"
+ *   progressive        bool    true   false: keep T_1 (a biased, non-converging baseline)
+ */
+static const char *const ptpt_keys[] = {"iterations", "spp_per_iteration", "time_bandwidth", "alpha", "kernel",
+                                         "progressive", NULL};
+
+struct ptpt_settings {
+    int iterations, spp_per_iteration, progressive;
+    double time_bandwidth_ns, alpha;
+    enum temporal_kernel kernel;
+};
+
+static ptpb_status ptpt_settings(const struct ptpb_scene *s, struct ptpt_settings *o)
+{
+    struct params p;
+    params_init(&p, s->integrator.json, s->path, "integrator");
+    double bin = s->transient.enabled ? (s->transient.t_max_ns - s->transient.t_min_ns) / s->transient.bins : 0.0;
+    const char *kernel;
+    ptpb_status st = PTPB_OK;
+    if ((st = params_int(&p, "iterations", 64, 1, &o->iterations)) ||
+        (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp_per_iteration)) ||
+        (st = params_double_min(&p, "time_bandwidth", 4.0 * bin, 0.0, &o->time_bandwidth_ns)) ||
+        (st = params_double(&p, "alpha", 0.8, &o->alpha)) || (st = params_bool(&p, "progressive", 1, &o->progressive)) ||
+        (st = params_string(&p, "kernel", "box", &kernel)))
+        return st;
+    if (!(o->alpha > 0 && o->alpha < 1))
+        return params_error(&p, "alpha", "expected a number in (0, 1), got %g", o->alpha);
+    if (!temporal_kernel_parse(kernel, &o->kernel))
+        return params_error(&p, "kernel", "unknown temporal kernel \"%s\" (known: box, epanechnikov)", kernel);
+    return PTPB_OK;
+}
+
+static ptpb_status ptpt_check(const struct ptpb_scene *s)
+{
+    struct ptpt_settings o;
+    return ptpt_settings(s, &o);
+}
+
+static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    struct ptpt_settings o;
+    ptpb_status st = ptpt_settings(s, &o);
+    if (st != PTPB_OK)
+        return st;
+    struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
+                          1, o.kernel, o.time_bandwidth_ns};
+    struct progressive sched;
+    progressive_init(&sched, 0.0, o.time_bandwidth_ns, o.alpha, 0.0, o.progressive ? 1.0 : 0.0);
+    struct progress prog;
+    progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
+                   ctx->progress);
+    double done = 0;
+    int stop = 0;
+    for (int i = 0; i < o.iterations && !stop; i++) {
+        base.h_ns = sched.T;
+        stop = render_pass(&base, ctx, i * o.spp_per_iteration, (i + 1) * o.spp_per_iteration, &prog, &done);
+        progressive_advance(&sched);
+    }
+    progress_end(&prog, done);
+    film->interrupted = stop;
+    return PTPB_OK;
+}
+
+const struct integrator_desc integrator_ptpt = {
+    "ptpt",
+    "progressive transient path tracing with temporal kernel density estimation (Jarabo et al. 2014)",
+    ptpt_keys,
+    ptpt_render,
+    ptpt_check,
 };

@@ -4,9 +4,11 @@
 #include "integrators/integrator.h"
 
 extern const struct integrator_desc integrator_transient_path_tracer;
+extern const struct integrator_desc integrator_ptpt;
 
 static const struct integrator_desc *const table[] = {
     &integrator_transient_path_tracer,
+    &integrator_ptpt,
     NULL,
 };
 

@@ -1173,7 +1173,9 @@ static ptpb_status interpret(struct loader *L)
     params_warn_unused(&root);
     if (L->s->n_lights == 0)
         warn("%s: the scene has no light (it renders black)", L->file);
-    return scene_finalize(L->s);
+    TRY(scene_finalize(L->s));
+    const struct integrator_desc *desc = integrator_find(L->s->integrator.type);
+    return desc->check ? desc->check(L->s) : PTPB_OK;
 }
 
 static ptpb_status load(const char *path, const char *const *overrides, int n_overrides,
