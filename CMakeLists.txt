@@ -37,8 +37,9 @@ target_include_directories(ptpb_lib PRIVATE ${OPENEXRCORE_INCLUDE_DIR})
 target_link_libraries(ptpb_lib PUBLIC OpenMP::OpenMP_C embree PkgConfig::CJSON PkgConfig::ASSIMP
                       PkgConfig::PNG ${OPENEXRCORE_LIBRARY} m)
 
-add_executable(ptpb apps/ptpb.c)
-target_link_libraries(ptpb PRIVATE ptpb_lib)
+file(GLOB PTPB_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.c)
+add_executable(ptpb ${PTPB_APP_SOURCES})
+target_link_libraries(ptpb PRIVATE ptpb_lib PkgConfig::CJSON m)
 
 enable_testing()
 file(GLOB PTPB_C_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)

@@ -25,6 +25,8 @@
 
 #include "ptpb.h"
 
+#include "commands.h"
+
 #define EXIT_USAGE 2
 #define EXIT_INTERRUPTED 130
 #define GIB 1073741824.0
@@ -38,13 +40,19 @@ static const char usage_main[] =
     "commands:\n"
     "  render SCENE.json -o DIR [options]  render the scene and write the outputs into DIR\n"
     "  info SCENE.json [--set ...]         print the scene's objects, settings and film memory\n"
+    "  video DIR [DIR2 ...] [-o OUT.mp4]   MP4 of the time bins (t in ns burnt in); several\n"
+    "                                      renders side by side\n"
+    "  profile DIR [DIR2 ...] --pixel X,Y  a pixel's temporal profile: CSV and PNG plot\n"
+    "  streak DIR --row Y                  the x-t streak image of one image row (PNG)\n"
+    "  view DIR                            a self-contained HTML viewer (DIR/view.html)\n"
     "  help [COMMAND]                      show this help, or a command's options\n"
     "\n"
     "options:\n"
     "  -h, --help      show this help\n"
     "  --version       print the version\n"
     "\n"
-    "See 'ptpb help render' for the render options and the output files.\n";
+    "See 'ptpb help render' for the render options and the output files, 'ptpb help video'\n"
+    "(profile, streak, view) for the tools that look at a render (docs/tools.md).\n";
 
 static const char usage_render[] =
     "usage: ptpb render SCENE.json -o DIR [options]\n"
@@ -602,6 +610,8 @@ static int cmd_help(int argc, char **argv)
     }
     if (argc > 3)
         return usage_error("help: expected one command, got '%s ...'", argv[2]);
+    if (cmd_tool_help(argv[2]) == 0)
+        return 0;
     if (strcmp(argv[2], "render") == 0)
         fputs(usage_render, stdout);
     else if (strcmp(argv[2], "info") == 0)
@@ -626,6 +636,14 @@ int main(int argc, char **argv)
         return cmd_info(argc, argv);
     if (strcmp(cmd, "help") == 0)
         return cmd_help(argc, argv);
+    if (strcmp(cmd, "video") == 0)
+        return cmd_video(argc - 2, argv + 2);
+    if (strcmp(cmd, "profile") == 0)
+        return cmd_profile(argc - 2, argv + 2);
+    if (strcmp(cmd, "streak") == 0)
+        return cmd_streak(argc - 2, argv + 2);
+    if (strcmp(cmd, "view") == 0)
+        return cmd_view(argc - 2, argv + 2);
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         fputs(usage_main, stdout);
         return 0;

@@ -60,6 +60,11 @@ typedef struct ptpb_render_options {
     int progress;                /* nonzero: progress bar with rate and ETA on stderr */
     int quiet;                   /* nonzero: print nothing (film memory, summary) */
     volatile int *interrupt;     /* set to nonzero (e.g. from SIGINT) to stop early */
+    /* Called (from the rendering thread, between iterations) after each iteration of a
+     * progressive method (for the path tracer: each pass of samples) with the film as
+     * it stands; read it with ptpb_film_mse. seconds: wall time since the start. */
+    void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
+    void *user;
 } ptpb_render_options;
 
 void ptpb_render_options_default(ptpb_render_options *opts);
@@ -80,6 +85,9 @@ void ptpb_film_time_axis(const ptpb_film *film, double *t_min_ns, double *t_max_
 int ptpb_film_interrupted(const ptpb_film *film);
 double ptpb_film_wall_seconds(const ptpb_film *film);
 uint64_t ptpb_film_samples(const ptpb_film *film); /* camera samples per pixel (mean) */
+/* Mean squared error of the film's current estimate (finished or still accumulating)
+ * against ref, a float32 (H, W, T, 3) array of the same shape, over all cells. */
+double ptpb_film_mse(const ptpb_film *film, const float *ref);
 
 typedef struct ptpb_output_options {
     double exposure_ev;    /* added to the automatic exposure of the PNGs */
@@ -94,6 +102,30 @@ void ptpb_output_options_default(ptpb_output_options *opts);
  * if missing). Each file is written under a temporary name and renamed. */
 ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene,
                                const ptpb_output_options *opts, const char *dir);
+
+/* ---------------------------------------------------------------------------------- */
+/* Utilities for tools (apps/: video, profile, streak, view). Thin wrappers over the
+ * library's own writers, so that the tools read and write exactly what ptpb render
+ * does. Errors are recorded as for every other call (ptpb_error_message). Thread safe
+ * on distinct arguments. */
+
+/* Read a float32 ('<f4', C order) .npy file, format 1.0 or 2.0. On success *data owns
+ * the array (release with ptpb_free), *ndim and shape[0 .. *ndim) hold its shape. */
+ptpb_status ptpb_npy_read_f32(const char *path, float **data, int *ndim, size_t shape[8]);
+/* Write an 8-bit RGB PNG (rgb: w * h * 3 bytes, row 0 at the top) under a temporary
+ * name, then rename it to path. */
+ptpb_status ptpb_png_write_rgb8(const char *path, const uint8_t *rgb, int w, int h);
+/* Write size bytes to path atomically (temporary name + rename). */
+ptpb_status ptpb_file_write_atomic(const char *path, const void *data, size_t size);
+/* The scale that maps the given percentile (e.g. 0.995) of the channel maxima of the
+ * non-zero pixels to 1 (1 if all are zero). n_pixels pixels of 3 floats, `stride` floats
+ * from one pixel's first channel to the next's. The scale ptpb render uses for PNGs. */
+double ptpb_tonemap_auto_scale(const float *rgb, size_t n_pixels, size_t stride, double percentile);
+/* out[3 i + c] = round(255 * srgb(clamp(scale * rgb[i * stride + c], 0, 1))); non-finite
+ * values become 0. out holds n_pixels * 3 bytes. */
+void ptpb_tonemap_srgb8(const float *rgb, size_t n_pixels, size_t stride, double scale, uint8_t *out);
+/* Release memory the library allocated for the caller (NULL is a no-op). */
+void ptpb_free(void *ptr);
 
 #ifdef __cplusplus
 }

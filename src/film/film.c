@@ -169,3 +169,18 @@ uint64_t ptpb_film_samples(const struct ptpb_film *f)
         s += f->samples[i];
     return px ? s / px : 0;
 }
+
+double ptpb_film_mse(const struct ptpb_film *f, const float *ref)
+{
+    size_t px = (size_t)f->width * f->height, per = (size_t)f->bins * 3, n = px * per;
+    double sum = 0;
+    for (size_t i = 0; i < px; i++) {
+        double scale = f->finished ? 1.0 : (f->samples[i] ? 1.0 / f->samples[i] : 0.0);
+        const float *b = f->data + i * per, *r = ref + i * per;
+        for (size_t k = 0; k < per; k++) {
+            double d = b[k] * scale - r[k];
+            sum += d * d;
+        }
+    }
+    return n ? sum / n : 0.0;
+}

@@ -16,7 +16,13 @@ struct render_context {
     volatile int *interrupt;   /* may be NULL */
     int progress;              /* draw a progress bar */
     double deadline;           /* monotonic seconds; 0 = none */
+    double start;              /* monotonic seconds at the start of the render */
+    void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
+    void *user;
 };
+
+/* Integrators call this after each iteration (1-based) or pass. */
+void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration);
 
 struct integrator_desc {
     const char *name;

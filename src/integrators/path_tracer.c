@@ -398,8 +398,10 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
-    for (int s0 = 0; s0 < spp && !stop; s0 += pass)
+    for (int s0 = 0; s0 < spp && !stop; s0 += pass) {
         stop = render_pass(&base, ctx, s0, s0 + pass < spp ? s0 + pass : spp, &prog, &done);
+        render_iteration_done(ctx, film, s0 / pass + 1);
+    }
     progress_end(&prog, done);
     film->interrupted = stop;
     return PTPB_OK;
@@ -476,6 +478,8 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
     for (int i = 0; i < o.iterations && !stop; i++) {
         base.h_ns = sched.T;
         stop = render_pass(&base, ctx, i * o.spp_per_iteration, (i + 1) * o.spp_per_iteration, &prog, &done);
+        if (!stop)
+            render_iteration_done(ctx, film, i + 1);
         progressive_advance(&sched);
     }
     progress_end(&prog, done);

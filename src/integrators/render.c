@@ -34,6 +34,14 @@ void ptpb_render_options_default(ptpb_render_options *o)
     o->progress = 0;
     o->quiet = 0;
     o->interrupt = NULL;
+    o->on_iteration = NULL;
+    o->user = NULL;
+}
+
+void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration)
+{
+    if (ctx->on_iteration)
+        ctx->on_iteration(ctx->user, film, iteration, render_now_seconds() - ctx->start);
 }
 
 static double default_memory_limit(void)
@@ -85,6 +93,9 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     ctx.interrupt = opts->interrupt;
     ctx.progress = opts->progress;
     double start = render_now_seconds();
+    ctx.start = start;
+    ctx.on_iteration = opts->on_iteration;
+    ctx.user = opts->user;
     ctx.deadline = s->renderer.timeout_s > 0 ? start + s->renderer.timeout_s : 0;
     film->seed = ctx.seed;
     film->threads = ctx.threads;
