@@ -58,10 +58,6 @@ static const struct tool_option options[] = {
 
 static const char *const channel_names[4] = {"r", "g", "b", "lum"};
 
-static const color8 palette[MAX_RENDERS] = {
-    {31, 119, 180}, {230, 110, 0}, {44, 160, 44}, {214, 39, 40},
-    {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {110, 110, 110},
-};
 
 struct profile_cli {
     const char *dirs[MAX_RENDERS];
@@ -345,7 +341,7 @@ static void legend(struct raster *img, const struct plot_axes *a, const struct p
     raster_outline(img, x, y, bw, bh, (color8){160, 160, 160});
     for (int i = 0; i < p->n; i++) {
         int ly = y + 3 * ts + i * th;
-        raster_fill(img, x + 4 * ts, ly + 3 * ts, 16 * ts, 2 * ts, palette[i]);
+        raster_fill(img, x + 4 * ts, ly + 3 * ts, 16 * ts, 2 * ts, plot_palette[i % PLOT_PALETTE]);
         raster_text(img, x + 24 * ts, ly, p->r[i].label, ts, (color8){0, 0, 0});
     }
 }
@@ -375,7 +371,7 @@ static int write_plot(const struct profile *p, const struct profile_cli *c, cons
     for (int i = 0; i < p->n && y; i++) {
         for (int b = 0; b < p->r[i].bins; b++)
             y[b] = p->v[i][4 * b + c->channel];
-        plot_polyline(&img, &a, p->t[i], y, p->r[i].bins, palette[i]);
+        plot_polyline(&img, &a, p->t[i], y, p->r[i].bins, plot_palette[i % PLOT_PALETTE]);
     }
     free(y);
     legend(&img, &a, p, ts);

@@ -13,6 +13,7 @@ int cmd_tool_help(const char *name)
         {"profile", cmd_profile_usage},
         {"streak", cmd_streak_usage},
         {"view", cmd_view_usage},
+        {"converge", cmd_converge_usage},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
         if (strcmp(name, table[i].name) == 0) {

@@ -11,6 +11,7 @@ int cmd_video(int argc, char **argv);
 int cmd_profile(int argc, char **argv);
 int cmd_streak(int argc, char **argv);
 int cmd_view(int argc, char **argv);
+int cmd_converge(int argc, char **argv);
 
 /* Print the --help text of tool command `name` ("video", ...) to stdout and return 0;
  * -1 (printing nothing) when name is not one of them. For `ptpb help NAME`. */
@@ -21,5 +22,6 @@ extern const char cmd_video_usage[];
 extern const char cmd_profile_usage[];
 extern const char cmd_streak_usage[];
 extern const char cmd_view_usage[];
+extern const char cmd_converge_usage[];
 
 #endif

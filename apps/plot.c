@@ -3,6 +3,11 @@
  * range (with a relative slack of 1e-9 so the ends are kept despite rounding). */
 #include "plot.h"
 
+const color8 plot_palette[PLOT_PALETTE] = {
+    {31, 119, 180}, {230, 110, 0}, {44, 160, 44}, {214, 39, 40},
+    {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {110, 110, 110},
+};
+
 #include <math.h>
 #include <stdio.h>
 

@@ -10,6 +10,10 @@
 #include "raster.h"
 
 #define PLOT_MAX_TICKS 32
+#define PLOT_PALETTE 8
+
+/* Distinct line colours for up to PLOT_PALETTE curves. */
+extern const color8 plot_palette[PLOT_PALETTE];
 
 struct plot_axes {
     int left, top, width, height; /* the data area, in pixels of the raster */

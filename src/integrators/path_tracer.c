@@ -390,17 +390,32 @@ static int render_pass(const struct tracer *base, const struct render_context *c
     return stop;
 }
 
+/* Largest pass, in samples per pixel: a power of two >= 4, large enough that a pass
+ * holds at least 64k samples (a parallel region per pass costs a thread wake-up). Passes
+ * double from 4 up to it, so the progressive callbacks fall on 4, 8, 16, ... spp. */
+static int pass_size(int pixels)
+{
+    int pass = 4;
+    while ((double)pass * pixels < 65536.0 && pass < (1 << 20))
+        pass *= 2;
+    return pass;
+}
+
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           0, TEMPORAL_BOX, 0.0};
-    int spp = s->renderer.spp, pass = spp < 4 ? spp : 4, stop = 0;
+    int spp = s->renderer.spp, pass = pass_size(s->camera.width * s->camera.height), stop = 0;
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
-    for (int s0 = 0; s0 < spp && !stop; s0 += pass) {
-        stop = render_pass(&base, ctx, s0, s0 + pass < spp ? s0 + pass : spp, &prog, &done);
-        render_iteration_done(ctx, film, s0 / pass + 1);
+    /* iterations are reported in units of 4 samples per pixel, at the ends of passes */
+    for (int s0 = 0, s1; s0 < spp && !stop; s0 = s1) {
+        int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass);
+        s1 = s0 + step < spp ? s0 + step : spp;
+        stop = render_pass(&base, ctx, s0, s1, &prog, &done);
+        if (!stop && s1 % 4 == 0)
+            render_iteration_done(ctx, film, s1 / 4);
     }
     progress_end(&prog, done);
     film->interrupted = stop;

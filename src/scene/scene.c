@@ -315,3 +315,5 @@ void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream)
                 b->hi.z);
     fprintf(f, "film memory: %.1f MiB\n", (double)ptpb_scene_film_bytes(scene) / (1024.0 * 1024.0));
 }
+
+const char *ptpb_scene_integrator(const struct ptpb_scene *s) { return s->integrator.type; }
