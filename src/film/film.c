@@ -119,6 +119,93 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
     }
 }
 
+/* ---- box-spread deposits (film_deposit_box) */
+
+/* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. */
+static void box_pulse(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
+{
+    int j0 = (int)floor((lo - f->t_min_ns) / f->bin_ns), j1 = (int)floor((hi - f->t_min_ns) / f->bin_ns);
+    j0 = j0 < 0 ? 0 : j0;
+    j1 = j1 > f->bins - 1 ? f->bins - 1 : j1;
+    for (int j = j0; j <= j1; j++) {
+        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
+        double overlap = fmin(b, hi) - fmax(a, lo);
+        if (overlap > 0)
+            add_bin(bins, j, v, overlap / (hi - lo));
+    }
+}
+
+/* Integral over arrival times tau < x of the duration of [tau, inf) inside [a, b]. */
+static double covered_integral(double x, double a, double b)
+{
+    if (x <= a)
+        return (b - a) * x;
+    if (x >= b)
+        return (b - a) * a + 0.5 * (b - a) * (b - a);
+    return (b - a) * a + (b * x - 0.5 * x * x) - (b * a - 0.5 * a * a);
+}
+
+/* Continuous source switched on at an arrival time uniform in [lo, hi]. */
+static void box_continuous(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
+{
+    double x = (lo - f->t_min_ns) / f->bin_ns;
+    int j0 = x <= 0 ? 0 : (int)floor(x);
+    for (int j = j0; j < f->bins; j++) {
+        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
+        double w = (covered_integral(hi, a, b) - covered_integral(lo, a, b)) / (hi - lo);
+        if (w > 0)
+            add_bin(bins, j, v, w);
+    }
+}
+
+/* x Phi(x) + phi(x): an antiderivative of the normal cdf. */
+static double normal_cdf_integral(double x) { return x * normal_cdf(x) + 0.39894228040143267794 * exp(-0.5 * x * x); }
+
+/* Gaussian pulse (sigma) whose centre is uniform in [lo, hi]. */
+static void box_gaussian(struct ptpb_film *f, float *bins, double lo, double hi, double sigma, rgb v)
+{
+    int j0 = (int)floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns);
+    int j1 = (int)floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns);
+    j0 = j0 < 0 ? 0 : j0;
+    j1 = j1 > f->bins - 1 ? f->bins - 1 : j1;
+    for (int j = j0; j <= j1; j++) {
+        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
+        /* (1/(hi-lo)) int_lo^hi [Phi((b - c)/s) - Phi((a - c)/s)] dc */
+        double ib = normal_cdf_integral((b - lo) / sigma) - normal_cdf_integral((b - hi) / sigma);
+        double ia = normal_cdf_integral((a - lo) / sigma) - normal_cdf_integral((a - hi) / sigma);
+        double w = sigma * (ib - ia) / (hi - lo);
+        if (w > 0)
+            add_bin(bins, j, v, w);
+    }
+}
+
+void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
+                      const struct emission_profile *p)
+{
+    if (!(t_hi_ns - t_lo_ns > 1e-12 * (1.0 + fabs(t_hi_ns))) || !f->windowed) {
+        film_deposit(f, px, py, 0.5 * (t_lo_ns + t_hi_ns), v, p);
+        return;
+    }
+    size_t pix = (size_t)py * f->width + px;
+    double *st = f->steady + 3 * pix;
+    st[0] += v.r;
+    st[1] += v.g;
+    st[2] += v.b;
+    float *bins = f->data + pix * (size_t)f->bins * 3;
+    double lo = t_lo_ns + p->t0_ns, hi = t_hi_ns + p->t0_ns;
+    switch (p->type) {
+    case PROFILE_PULSE:
+        box_pulse(f, bins, lo, hi, v);
+        return;
+    case PROFILE_GAUSSIAN:
+        box_gaussian(f, bins, lo, hi, profile_sigma_ns(p), v);
+        return;
+    case PROFILE_CONTINUOUS:
+        box_continuous(f, bins, lo, hi, v);
+        return;
+    }
+}
+
 void film_finish(struct ptpb_film *f)
 {
     if (f->finished)

@@ -48,6 +48,12 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
 /* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
  * sensor at t_ns for a pulse emitted at 0; the profile shifts and shapes it. */
 void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p);
+/* Like film_deposit, for a contribution whose arrival time is spread uniformly over
+ * [t_lo_ns, t_hi_ns] (a box temporal kernel, or a 2D beam kernel's chord): each bin gets
+ * v times the fraction of the box that reaches it, convolved exactly with the profile.
+ * Falls back to film_deposit at the centre when the box has no width. */
+void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
+                      const struct emission_profile *p);
 /* Divide sums by the sample counts (idempotent). */
 void film_finish(struct ptpb_film *f);
 

@@ -4,10 +4,12 @@
 #include "integrators/integrator.h"
 
 extern const struct integrator_desc integrator_transient_path_tracer;
+extern const struct integrator_desc integrator_progressive_photon_beams;
 extern const struct integrator_desc integrator_ptpt;
 
 static const struct integrator_desc *const table[] = {
     &integrator_transient_path_tracer,
+    &integrator_progressive_photon_beams,
     &integrator_ptpt,
     NULL,
 };

@@ -1,0 +1,374 @@
+/* photon_beams.c - "progressive_photon_beams": progressive transient photon beams
+ * (Marco et al. 2019), beam x beam 1D estimate (Jarosz et al. 2011).
+ *
+ * Keys of the "integrator" object (beyond type, max_bounces, rr_depth):
+ *   iterations             int >= 1    16      progressive iterations (renderer.spp unused)
+ *   photons_per_iteration  int >= 1    10000   light paths M traced per iteration
+ *   spp_per_iteration      int >= 1    1       camera samples per pixel per iteration
+ *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R)
+ *   radius                 metres > 0  0.01 * scene bounds diagonal   R_1
+ *   alpha                  (0, 1)      2/3     shrinking rate (Eq. 20)
+ *   time_bandwidth         ns >= 0     0       T_1, half-width of a temporal box kernel
+ *                                              (K_T = 1/(2T) on [t - T, t + T]); 0 = histogram
+ *   beta_t                 [0, 1)      1/2 with a temporal kernel, else 0
+ *                                              the shrinking share of T; R gets 1 - beta_t
+ *   progressive            bool        true    shrink R (and T) after every iteration
+ *   long_beams             bool        false   beams to the next surface (else to the next
+ *                                              sampled scattering vertex)
+ *   surface_photons        bool        true    photons on diffuse surfaces, gathered where a
+ *                                              camera path ends (2D kernel 1/(pi R_s^2))
+ *   surface_radius         metres > 0  radius  R_s,1 (shrinks with beta_R / 2)
+ *
+ * Algorithm (Eq. 19-20): every iteration i traces M light paths into beams (photons/),
+ * builds a BVH over them with radius R_i, and renders spp_per_iteration camera samples per
+ * pixel against them; the film averages over all samples, so L_n = (1/n) sum_i L_i and
+ * only one iteration's beams are held. Then R_{i+1} = R_i ((i + alpha) / (i + 1))^beta_R
+ * (beta_R = 1 for the histogram: all the shrinking goes to the 1D kernel, as in
+ * progressive photon beams; 1 - beta_t with a temporal kernel).
+ * Camera paths (same pixel sampling and (seed, pixel, sample) streams as the path
+ * tracer) follow specular chains (mirror, dielectric: weights with radiance_scale; null
+ * boundaries) and end at the first diffuse surface, where the surface photons within R_s
+ * add f_r Phi_p / (pi R_s^2) (progressive photon mapping); area lights seen through the
+ * chain are added. Along every medium segment [0, s_surface) each beam of the same medium whose
+ * closest approach u <= R adds (Eq. 9, 17)
+ *   K1(u) Phi_b sigma_s f_p(dot(w_b, -w)) Tr_b(s_b) Tr(s_r) / sin(theta)
+ * with Tr_b = exp(-sigma_t s_b) for long beams and exp(-sigma_t s_b) / avg_c exp(-sigma_t,c
+ * s_b) for short beams (the probability that spectral-MIS free flight passed s_b; 1 for
+ * grey media). max_bounces counts events as the path tracer does: beams after k events
+ * are used by camera paths with s specular events when k + 1 + s <= max_bounces.
+ * Time: opl = beam opl0 + eta_b s_b + camera opl to the segment + eta s_r; the
+ * contribution arrives at t = opl / c (plus a sampled scattering delay at the camera
+ * vertex) and is deposited as a pulse (histogram, Eq. 17) or, with time_bandwidth T > 0,
+ * spread uniformly over [t - T, t + T] (box K_T, Eq. 18; each bin gets the kernel's
+ * integral over it, convolved exactly with the emission profile). Unwarp leaves out the
+ * camera part. Not yet: the 2D beam kernel, final gathering. */
+#include <math.h>
+#include <omp.h>
+#include <string.h>
+
+#include "core/params.h"
+#include "core/rng.h"
+#include "core/status.h"
+#include "core/units.h"
+#include "integrators/integrator.h"
+#include "integrators/transport.h"
+#include "photons/beam_bvh.h"
+#include "photons/photon_tracer.h"
+#include "photons/progressive.h"
+#include "photons/surface_photons.h"
+#include "scene/scene.h"
+
+struct pb_settings {
+    int iterations, photons, spp;
+    double radius, surface_radius, alpha, time_bandwidth, beta_t;
+    int progressive, long_beams, surface_photons;
+};
+
+static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
+                                   "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
+                                   "long_beams", "surface_photons", "surface_radius", NULL};
+
+static ptpb_status parse_settings(const struct ptpb_scene *s, struct pb_settings *o)
+{
+    struct params p;
+    const char *kernel;
+    params_init(&p, s->integrator.json, s->path, "integrator");
+    double diag = bbox_diagonal(s->bounds);
+    ptpb_status st;
+    if ((st = params_int(&p, "iterations", 16, 1, &o->iterations)) ||
+        (st = params_int(&p, "photons_per_iteration", 10000, 1, &o->photons)) ||
+        (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp)) ||
+        (st = params_string(&p, "kernel", "1d", &kernel)) ||
+        (st = params_double(&p, "radius", diag > 0 ? 0.01 * diag : 0.01, &o->radius)) ||
+        (st = params_double(&p, "alpha", 2.0 / 3.0, &o->alpha)) ||
+        (st = params_double_min(&p, "time_bandwidth", 0.0, 0.0, &o->time_bandwidth)) ||
+        (st = params_double(&p, "beta_t", o->time_bandwidth > 0 ? 0.5 : 0.0, &o->beta_t)) ||
+        (st = params_bool(&p, "progressive", 1, &o->progressive)) ||
+        (st = params_bool(&p, "long_beams", 0, &o->long_beams)) ||
+        (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
+        (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
+        return st;
+    if (strcmp(kernel, "1d") != 0)
+        return params_error(&p, "kernel", "\"%s\" is not implemented (only \"1d\", beam x beam 1D)", kernel);
+    if (!(o->radius > 0))
+        return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
+    if (!(o->surface_radius > 0))
+        return params_error(&p, "surface_radius", "must be > 0 metres, got %g", o->surface_radius);
+    if (!(o->alpha > 0 && o->alpha < 1))
+        return params_error(&p, "alpha", "must lie in (0, 1), got %g", o->alpha);
+    if (!(o->beta_t >= 0 && o->beta_t < 1))
+        return params_error(&p, "beta_t", "must lie in [0, 1), got %g", o->beta_t);
+    return PTPB_OK;
+}
+
+/* ---------------------------------------------------------------- camera paths */
+
+struct cam {
+    const struct ptpb_scene *s;
+    struct ptpb_film *film;
+    const struct beam_bvh *bvh;
+    const struct photon_grid *grid; /* surface photons (NULL: none) */
+    double R;        /* kernel radius, metres */
+    double R_s;      /* surface photon radius, metres */
+    double T;        /* temporal box half-width, ns (0: histogram) */
+    int long_beams, unwarp, max_bounces, rr_depth;
+    int px, py;
+    rng *r;
+};
+
+/* One medium segment of a camera path, for the beam visitor. */
+struct segment {
+    const struct cam *c;
+    const struct medium *m;
+    vec3 w;          /* ray direction, away from the camera */
+    rgb beta;        /* camera throughput at the segment start */
+    double opl;      /* camera -> segment start, metres */
+    double eta;
+};
+
+static void deposit(const struct cam *c, double opl, rgb v, int light)
+{
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    film_deposit(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile);
+}
+
+/* A density-estimate contribution: a pulse (histogram) or a temporal box of half-width T. */
+static void deposit_kernel(const struct cam *c, double opl, rgb v, int light)
+{
+    if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
+        double t = units_opl_to_ns(opl);
+        film_deposit_box(c->film, c->px, c->py, t - c->T, t + c->T, v, &c->s->lights[light].profile);
+        return;
+    }
+    deposit(c, opl, v, light);
+}
+
+/* Beam x beam 1D (Eq. 9, 17) for one beam near the segment. */
+static void visit_beam(void *ctx, const struct beam_hit *h)
+{
+    const struct segment *g = ctx;
+    const struct cam *c = g->c;
+    const struct medium *m = g->m;
+    const struct beam *b = h->b;
+    /* light travels along the beam and leaves towards the camera */
+    double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
+    rgb tr_b = medium_transmittance(m, h->s_b);
+    if (!c->long_beams) {
+        double p_reach = rgb_avg(tr_b);
+        if (!(p_reach > 0))
+            return;
+        tr_b = rgb_scale(tr_b, 1.0 / p_reach);
+    }
+    rgb tr_r = medium_transmittance(m, h->s_r);
+    double k1 = 0.5 / c->R;
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
+    v = rgb_scale(v, k1 * ph / h->sin_theta);
+    double opl = b->opl0 + b->eta * h->s_b;
+    if (!c->unwarp)
+        opl += g->opl + g->eta * h->s_r;
+    if (m->delay.type != DELAY_NONE)
+        opl += units_ns_to_opl(medium_sample_delay_ns(m, c->r));
+    deposit_kernel(c, opl, v, b->light);
+}
+
+/* One diffuse camera vertex, for the photon visitor. */
+struct gather {
+    const struct cam *c;
+    const struct bsdf *b;
+    vec3 n, wo;
+    rgb beta;
+    double opl;
+};
+
+/* Surface photon x point 2D (progressive photon mapping): f_r Phi_p / (pi R_s^2). */
+static void visit_photon(void *ctx, const struct photon *p, double dist2)
+{
+    const struct gather *g = ctx;
+    rgb f = bsdf_eval(g->b, g->n, g->wo, p->wi);
+    if (rgb_is_black(f))
+        return;
+    rgb v = rgb_scale(rgb_mul(rgb_mul(g->beta, f), p->phi), 1.0 / (PTPB_PI * g->c->R_s * g->c->R_s));
+    deposit_kernel(g->c, p->opl0 + (g->c->unwarp ? 0.0 : g->opl), v, p->light);
+}
+
+static int russian_roulette(const struct cam *c, int events, rgb *beta)
+{
+    if (events < c->rr_depth)
+        return 1;
+    double q = fmin(0.95, rgb_max(*beta));
+    if (rng_uniform(c->r) >= q)
+        return 0;
+    *beta = rgb_scale(*beta, 1.0 / q);
+    return 1;
+}
+
+static void trace_camera(const struct cam *c, double u, double v)
+{
+    const struct ptpb_scene *s = c->s;
+    vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
+    struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
+    rgb beta = rgb_gray(1.0);
+    double opl = 0.0;
+    int events = 0;
+    for (int guard = 0; guard < 10000; guard++) {
+        struct hit h;
+        int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
+        double t_hit = hit ? h.t : INFINITY;
+        /* the beam estimate along the medium segment */
+        if (reg.medium >= 0) {
+            const struct medium *m = &s->media[reg.medium];
+            if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
+                struct segment g = {c, m, w, beta, opl, reg.eta};
+                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events};
+                beam_bvh_query(c->bvh, &q, visit_beam, &g);
+            }
+            beta = rgb_mul(beta, medium_transmittance(m, t_hit));
+        }
+        if (!hit || rgb_is_black(beta))
+            return;
+        opl += reg.eta * h.t;
+        /* an area light seen through the specular chain */
+        const struct shape *sh = &s->shapes[h.shape];
+        if (sh->light >= 0) {
+            rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
+            deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
+        }
+        /* the path ends at the first diffuse surface, with the surface photon estimate */
+        const struct bsdf *b = &s->bsdfs[sh->bsdf];
+        if (!bsdf_is_delta(b)) {
+            if (c->grid && events + 1 <= c->max_bounces) {
+                struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
+                photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, visit_photon, &g);
+            }
+            return;
+        }
+        if (b->type != BSDF_NULL) {
+            if (events + 1 > c->max_bounces)
+                return;
+            events++;
+        }
+        struct bsdf_sample bs;
+        if (!bsdf_sample(b, h.n, v3_neg(w), rng_uniform(c->r), rng_uniform(c->r), &bs))
+            return;
+        beta = rgb_mul(beta, bs.weight);
+        if (bs.transmit)
+            region_cross(s, sh, v3_dot(bs.wi, h.n) < 0, &reg);
+        o = offset_origin(h.p, h.n, bs.wi);
+        w = bs.wi;
+        if (b->type != BSDF_NULL && !russian_roulette(c, events, &beta))
+            return;
+        if (rgb_is_black(beta))
+            return;
+    }
+}
+
+static void render_tile(const struct cam *base, int x0, int y0, int x1, int y1, int k0, int k1)
+{
+    struct cam c = *base;
+    for (c.py = y0; c.py < y1; c.py++)
+        for (c.px = x0; c.px < x1; c.px++) {
+            uint64_t pix = (uint64_t)c.py * base->s->camera.width + c.px;
+            for (int k = k0; k < k1; k++) {
+                rng r = rng_make(base->film->seed, pix, (uint64_t)k);
+                c.r = &r;
+                double u = rng_uniform(&r), v = rng_uniform(&r);
+                trace_camera(&c, u, v);
+            }
+            base->film->samples[pix] += (uint32_t)(k1 - k0);
+        }
+}
+
+#define TILE 8
+
+/* Camera samples k0 .. k1 of every pixel against the current beams. Returns 1 if stopped. */
+static int camera_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1)
+{
+    const struct ptpb_scene *s = base->s;
+    int w = s->camera.width, h = s->camera.height;
+    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
+    int stop = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
+    for (int i = 0; i < tiles; i++) {
+        int stop_now;
+#pragma omp atomic read
+        stop_now = stop;
+        if (stop_now)
+            continue;
+        if (render_should_stop(ctx)) {
+#pragma omp atomic write
+            stop = 1;
+            continue;
+        }
+        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
+        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
+        render_tile(base, x0, y0, x1, y1, k0, k1);
+    }
+    return stop;
+}
+
+/* ---------------------------------------------------------------- the progressive driver */
+
+static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    struct pb_settings set;
+    ptpb_status st = parse_settings(s, &set);
+    if (st != PTPB_OK)
+        return st;
+    struct photon_settings ps = {set.photons, s->integrator.max_bounces, s->integrator.rr_depth, set.long_beams,
+                                 set.surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY};
+    struct photon_tracer pt;
+    if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
+        return st;
+    struct beam_bvh bvh;
+    beam_bvh_init(&bvh);
+    struct photon_grid grid;
+    photon_grid_init(&grid);
+    struct progressive sched, sched_s;
+    double beta_t = set.time_bandwidth > 0 ? set.beta_t : 0.0;
+    progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, 1.0 - beta_t, beta_t);
+    /* the 2D surface kernel: R_s^2 takes the share of R */
+    progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
+    struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
+                       set.time_bandwidth, set.long_beams, film->unwarp, s->integrator.max_bounces,
+                       s->integrator.rr_depth, 0, 0, NULL};
+    struct progress prog;
+    progress_begin(&prog, set.iterations, "iterations", ctx->progress);
+    int stop = 0, done = 0;
+    for (int it = 0; it < set.iterations && !stop && st == PTPB_OK; it++) {
+        if (render_should_stop(ctx)) {
+            stop = 1;
+            break;
+        }
+        if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
+            break;
+        if ((st = beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads)) != PTPB_OK)
+            break;
+        if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
+            break;
+        base.R = sched.R;
+        base.R_s = sched_s.R;
+        base.T = sched.T;
+        stop = camera_pass(&base, ctx, it * set.spp, (it + 1) * set.spp);
+        done = it + 1;
+        if (set.progressive) {
+            progressive_advance(&sched);
+            progressive_advance(&sched_s);
+        }
+        progress_update(&prog, done);
+    }
+    progress_end(&prog, done);
+    film->interrupted = stop;
+    beam_bvh_fini(&bvh);
+    photon_grid_fini(&grid);
+    photon_tracer_fini(&pt);
+    return st;
+}
+
+const struct integrator_desc integrator_progressive_photon_beams = {
+    "progressive_photon_beams",
+    "progressive transient photon beams, beam x beam 1D (Marco et al. 2019)",
+    keys,
+    render,
+    NULL,
+};

@@ -1,0 +1,69 @@
+/* beam.c - the beam arena and the cut distance of segments in unbounded media. */
+#include "photons/beam.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/status.h"
+#include "core/units.h"
+#include "media/medium.h"
+
+void beam_arena_init(struct beam_arena *a)
+{
+    a->beams = NULL;
+    a->n = a->cap = 0;
+}
+
+void beam_arena_fini(struct beam_arena *a)
+{
+    free(a->beams);
+    beam_arena_init(a);
+}
+
+static int grow(struct beam_arena *a, size_t need)
+{
+    if (need <= a->cap)
+        return 1;
+    size_t cap = a->cap ? a->cap + a->cap / 2 : 1024;
+    if (cap < need)
+        cap = need;
+    struct beam *b = realloc(a->beams, cap * sizeof *b);
+    if (!b)
+        return 0;
+    a->beams = b;
+    a->cap = cap;
+    return 1;
+}
+
+struct beam *beam_arena_push(struct beam_arena *a)
+{
+    if (!grow(a, a->n + 1))
+        return NULL;
+    return &a->beams[a->n++];
+}
+
+ptpb_status beam_arena_append(struct beam_arena *dst, const struct beam_arena *src)
+{
+    if (!src->n)
+        return PTPB_OK;
+    if (!grow(dst, dst->n + src->n))
+        return error_set(PTPB_ERR_MEMORY, "out of memory storing %zu photon beams", dst->n + src->n);
+    memcpy(dst->beams + dst->n, src->beams, src->n * sizeof *src->beams);
+    dst->n += src->n;
+    return PTPB_OK;
+}
+
+double beam_cut_distance(const struct medium *m, double eta, double opl_m, double t_limit_ns)
+{
+    /* channels that do not scatter carry nothing a beam estimate could see */
+    double sigma = INFINITY;
+    for (int c = 0; c < 3; c++)
+        if (rgb_channel(m->sigma_s, c) > 0)
+            sigma = fmin(sigma, rgb_channel(m->sigma_t, c));
+    double t_tr = sigma > 0 && isfinite(sigma) ? -log(BEAM_TR_CUTOFF) / sigma : INFINITY;
+    double t_time = INFINITY;
+    if (isfinite(t_limit_ns))
+        t_time = fmax(0.0, (units_ns_to_opl(t_limit_ns) - opl_m) / eta);
+    return fmin(t_tr, t_time);
+}

@@ -1,0 +1,74 @@
+/* beam_bvh.h - a bounding volume hierarchy over photon beams, queried by camera ray
+ * segments for the beam x beam estimates (Jarosz et al. 2011).
+ *
+ * Each beam is diced into up to BVH_MAX_PIECES pieces of about 4 R so that the
+ * axis-aligned boxes (each piece's segment inflated by R) stay tight for oblique beams.
+ * The tree is a binned-SAH BVH rebuilt each iteration into arrays that are reused, not
+ * freed. A query walks the tree with a fixed stack (no allocation) and reports every
+ * beam whose closest approach to the ray segment lies within R, with both closest points
+ * inside their segments; a beam is reported at most once (the piece that holds its closest
+ * point reports it). Queries are thread safe after the build. */
+#ifndef PTPB_PHOTONS_BEAM_BVH_H
+#define PTPB_PHOTONS_BEAM_BVH_H
+
+#include <stddef.h>
+
+#include "core/vec.h"
+#include "photons/beam.h"
+#include "ptpb.h"
+
+#define BVH_MAX_PIECES 16
+
+struct beam_piece {
+    int beam;        /* index into the beams */
+    double t0, t1;   /* the piece covers beam parameters [t0, t1) */
+};
+
+struct beam_bvh_node {
+    bbox box;
+    int first;       /* interior: index of the left child; leaf: first piece */
+    int count;       /* 0 for interior nodes */
+    int right;       /* interior: index of the right child */
+};
+
+struct beam_bvh {
+    const struct beam *beams;  /* borrowed, for the queries */
+    double radius;             /* R the boxes are inflated by */
+    struct beam_bvh_node *nodes;
+    size_t n_nodes, cap_nodes;
+    struct beam_piece *pieces;
+    size_t n_pieces, cap_pieces;
+    bbox *boxes;               /* build scratch, per piece */
+    vec3 *centroids;
+    size_t cap_boxes, cap_centroids;
+};
+
+/* A camera ray segment o + s d, s in [0, s_max), in medium `medium`; only beams with
+ * events <= max_events are reported. */
+struct beam_query {
+    vec3 o, d;
+    double s_max;
+    int medium;
+    int max_events;
+};
+
+struct beam_hit {
+    const struct beam *b;
+    double s_r;        /* closest point on the ray */
+    double s_b;        /* closest point on the beam */
+    double u;          /* distance between the two points (<= R) */
+    double sin_theta;  /* |d x b->d| */
+};
+
+typedef void (*beam_visit_fn)(void *ctx, const struct beam_hit *hit);
+
+void beam_bvh_init(struct beam_bvh *t);
+void beam_bvh_fini(struct beam_bvh *t);
+/* Build over beams[0 .. n) (borrowed until the next build) with radius R > 0, using up to
+ * `threads` threads (the tree is the same for any count). PTPB_ERR_MEMORY on failure. */
+ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads);
+void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx);
+/* Bytes held (capacity). */
+size_t beam_bvh_bytes(const struct beam_bvh *t);
+
+#endif

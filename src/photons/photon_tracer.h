@@ -1,0 +1,53 @@
+/* photon_tracer.h - light random walks that leave photon beams, with their start times
+ * (Marco et al. 2019, Sec. 4, Eq. 11-13).
+ *
+ * Each iteration traces M light paths; besides beams they may leave photons on diffuse
+ * surfaces (surface_photons.h). Path j of iteration i draws its random numbers
+ * from its own stream (a photon seed derived from the render seed, i, j), and paths are
+ * traced in fixed chunks whose beams are concatenated in path order, so the beams of an
+ * iteration do not depend on the thread count. The beams live in arenas reset (not
+ * freed) each iteration. */
+#ifndef PTPB_PHOTONS_PHOTON_TRACER_H
+#define PTPB_PHOTONS_PHOTON_TRACER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "photons/beam.h"
+#include "photons/surface_photons.h"
+#include "ptpb.h"
+
+struct ptpb_scene;
+
+struct photon_settings {
+    int paths;          /* light paths per iteration (M) */
+    int max_bounces;    /* scattering events per full path, as the path tracer counts them */
+    int rr_depth;       /* Russian roulette after this many events */
+    int long_beams;     /* 1: beams run to the next surface; 0: to the next scattering vertex */
+    int surface_photons; /* 1: also leave photons on diffuse surfaces */
+    uint64_t seed;      /* render seed */
+    double t_max_ns;    /* end of the film window (INFINITY when not windowed) */
+};
+
+struct photon_tracer {
+    struct photon_settings set;
+    struct beam_arena beams;    /* this iteration's beams, in path order */
+    struct photon_arena photons; /* this iteration's surface photons, in path order */
+    struct beam_arena *chunks;  /* per-chunk scratch, kept across iterations */
+    struct photon_arena *photon_chunks;
+    int n_chunks;
+    double *t_limit_ns;         /* per light: latest emission-relative time that can be seen */
+    int n_lights;
+};
+
+/* Borrowed scene; PTPB_ERR_MEMORY on failure (nothing to fini then). */
+ptpb_status photon_tracer_init(struct photon_tracer *pt, const struct ptpb_scene *s,
+                               const struct photon_settings *set);
+void photon_tracer_fini(struct photon_tracer *pt);
+/* Reset the arenas and trace iteration `iteration` (0-based) with `threads` threads;
+ * pt->beams and pt->photons then hold its beams and surface photons. Thread safe against nothing else on pt. */
+ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene *s, int iteration, int threads);
+/* Bytes held by all arenas (capacity). */
+size_t photon_tracer_bytes(const struct photon_tracer *pt);
+
+#endif

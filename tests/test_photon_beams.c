@@ -1,0 +1,701 @@
+/* test_photon_beams.c - progressive transient photon beams (progressive_photon_beams):
+ * - the radius schedule against its closed form R_j = R_1 (j alpha B(alpha, j))^(-beta)
+ *   (App. C), to 1e-9;
+ * - film_deposit_box (temporal box kernel) against point deposits, for every profile;
+ * - the arenas (beams, BVH) do not grow with the iterations for a fixed photon count;
+ * - the same image whatever the thread count;
+ * - single scattering in an infinite homogeneous chromatic medium lit by a pulsed point
+ *   light (the scene of test_single_scatter.c, max_bounces 1), warped and unwarped, eta 1
+ *   and 1.33, short and long beams: the estimate summed over pixels per time bin and over
+ *   time per pixel agrees with a closed-form quadrature reference within 5 standard errors
+ *   (across independent runs) plus the quadrature error plus the kernel bias. The kernel
+ *   bias grows as R^2; it is measured from renders at 4 R (bias(R) = bias(4R) / 16) and
+ *   reported. Bins that only a handful of beams reach in every run (the far tail of the
+ *   unwarped profile) get an absolute floor of 1e-4 of the brightest bin.
+ * PTPB_QUICK=1: fewer runs and iterations, tolerances from the same statistics. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "core/units.h"
+#include "film/film.h"
+#include "integrators/integrator.h"
+#include "lights/light.h"
+#include "media/medium.h"
+#include "photons/beam_bvh.h"
+#include "photons/photon_tracer.h"
+#include "photons/progressive.h"
+#include "physics_util.h"
+#include "scene/scene.h"
+
+static const char *scene_fmt =
+    "{\"media\": [{\"name\": \"m\", \"type\": \"homogeneous\", \"sigma_s\": [0.5, 0.8, 0.3],"
+    " \"sigma_a\": [0.1, 0.05, 0.2], \"ior\": %g, \"phase_function\": {\"type\": \"henyey_greenstein\", \"g\": 0.3}}],"
+    " \"primitives\": [{\"type\": \"point\", \"position\": [0.6, 0.1, 1.5], \"emission\": [1, 2, 3], \"medium\": \"m\","
+    "   \"emission_profile\": {\"type\": \"pulse\"}}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [4, 3], \"fov\": 20, \"medium\": \"m\","
+    "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
+    " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": %d,"
+    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": %d, \"radius\": %g, \"long_beams\": %s,"
+    "   \"time_bandwidth\": %g, \"progressive\": %s},"
+    " \"renderer\": {\"seed\": 1, \"threads\": %d},"
+    " \"transient\": {\"t_min\": 2, \"t_max\": 30, \"bins\": 56, \"unwarp\": %s}}";
+
+struct config {
+    double eta;
+    int iterations, photons, spp;
+    double radius;
+    int long_beams, threads, unwarp;
+    double time_bandwidth; /* ns; 0 = histogram (then the radius shrinks progressively) */
+};
+
+static ptpb_scene *load(const struct config *c)
+{
+    char json[4096];
+    snprintf(json, sizeof json, scene_fmt, c->eta, c->iterations, c->photons, c->spp, c->radius,
+             c->long_beams ? "true" : "false", c->time_bandwidth, c->time_bandwidth > 0 ? "false" : "true", c->threads,
+             c->unwarp ? "true" : "false");
+    return phys_load(json, NULL, 0);
+}
+
+/* ---------------------------------------------------------------- schedule */
+
+static double closed_form(double x1, double alpha, double beta, int j)
+{
+    double log_jab = log((double)j) + log(alpha) + lgamma(alpha) + lgamma((double)j) - lgamma(alpha + j);
+    return x1 * exp(-beta * log_jab);
+}
+
+static void test_schedule(void)
+{
+    const double alphas[] = {2.0 / 3.0, 0.5, 0.8};
+    const double betas[] = {1.0, 0.5, 0.25};
+    double worst = 0;
+    for (int a = 0; a < 3; a++) {
+        struct progressive p;
+        progressive_init(&p, 0.05, 0.2, alphas[a], betas[a], 1.0 - betas[a]);
+        for (int j = 1; j <= 5000; j++) {
+            double r = closed_form(0.05, alphas[a], betas[a], j), t = closed_form(0.2, alphas[a], 1.0 - betas[a], j);
+            worst = fmax(worst, fmax(fabs(p.R / r - 1), fabs(p.T / t - 1)));
+            if (j == 5000) {
+                CHECK(p.iteration == 5000);
+                CHECK(p.R < r * (1 + 1e-9) && p.R > r * (1 - 1e-9));
+            }
+            progressive_advance(&p);
+        }
+    }
+    printf("schedule: worst relative difference from the closed form over 5000 iterations: %.3g\n", worst);
+    CHECK(worst < 1e-9);
+}
+
+/* ---------------------------------------------------------------- film_deposit_box */
+
+/* The box deposit equals the average of point deposits over the box (midpoint rule,
+ * summed in double; its error is about 1/n of a bin at each bin edge). */
+static void test_film_box(void)
+{
+    struct transient_settings ts = {1, 2.0, 12.0, 20, 0};
+    struct emission_profile profiles[3] = {{PROFILE_PULSE, 0.3, 0}, {PROFILE_GAUSSIAN, 0.5, 0.8},
+                                           {PROFILE_CONTINUOUS, 0.2, 0}};
+    double worst = 0, lo = 3.37, hi = 5.91;
+    int n = 20000;
+    for (int k = 0; k < 3; k++) {
+        struct ptpb_film *a, *b;
+        film_create(1, 1, &ts, &a);
+        film_create(1, 1, &ts, &b);
+        film_deposit_box(a, 0, 0, lo, hi, rgb_gray(1.0), &profiles[k]);
+        double ref[20] = {0};
+        for (int i = 0; i < n; i++) {
+            memset(b->data, 0, sizeof(float) * 3 * ts.bins);
+            film_deposit(b, 0, 0, lo + (hi - lo) * (i + 0.5) / n, rgb_gray(1.0), &profiles[k]);
+            for (int j = 0; j < ts.bins; j++)
+                ref[j] += b->data[3 * j] / (double)n;
+        }
+        for (int j = 0; j < ts.bins; j++)
+            worst = fmax(worst, fabs(a->data[3 * j] - ref[j]));
+        CHECK_NEAR(a->steady[0], 1.0, 1e-12);
+        ptpb_film_destroy(a);
+        ptpb_film_destroy(b);
+    }
+    printf("film_deposit_box: worst bin difference from %d point deposits %.3g (pulse, gaussian, continuous)\n", n,
+           worst);
+    CHECK(worst < 1e-4);
+}
+
+/* ---------------------------------------------------------------- memory */
+
+static void test_memory(void)
+{
+    struct config c = {1.0, 1, 2000, 1, 0.02, 0, 2, 0, 0};
+    ptpb_scene *s = load(&c);
+    struct photon_settings ps = {2000, 1, 5, 0, 0, 7, 30.0};
+    struct photon_tracer pt;
+    CHECK(photon_tracer_init(&pt, s, &ps) == PTPB_OK);
+    struct beam_bvh bvh;
+    beam_bvh_init(&bvh);
+    size_t bytes_early = 0, bytes_max = 0, n_min = (size_t)-1, n_max = 0;
+    for (int it = 0; it < 40; it++) {
+        CHECK(photon_tracer_run(&pt, s, it, 2) == PTPB_OK);
+        CHECK(beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, 0.02, 2) == PTPB_OK);
+        size_t bytes = photon_tracer_bytes(&pt) + beam_bvh_bytes(&bvh);
+        if (it == 3)
+            bytes_early = bytes;
+        if (bytes > bytes_max)
+            bytes_max = bytes;
+        n_min = pt.beams.n < n_min ? pt.beams.n : n_min;
+        n_max = pt.beams.n > n_max ? pt.beams.n : n_max;
+    }
+    printf("memory: beams per iteration %zu .. %zu, arena bytes after 4 iterations %zu, max over 40 %zu\n", n_min,
+           n_max, bytes_early, bytes_max);
+    /* max_bounces 1 and a point light: exactly one beam per light path */
+    CHECK(n_min == 2000 && n_max == 2000);
+    CHECK(bytes_max == bytes_early);
+    beam_bvh_fini(&bvh);
+    photon_tracer_fini(&pt);
+    ptpb_scene_destroy(s);
+}
+
+/* ---------------------------------------------------------------- determinism */
+
+static ptpb_film *render_once(const struct config *c, uint64_t seed)
+{
+    ptpb_scene *s = load(c);
+    ptpb_render_options o;
+    ptpb_render_options_default(&o);
+    o.quiet = 1;
+    o.seed_set = 1;
+    o.seed = seed;
+    ptpb_film *f = NULL;
+    if (ptpb_render(s, &o, &f) != PTPB_OK) {
+        fprintf(stderr, "render: %s\n", ptpb_error_message());
+        exit(2);
+    }
+    ptpb_scene_destroy(s);
+    return f;
+}
+
+static void test_threads(void)
+{
+    struct config c1 = {1.0, 3, 3000, 2, 0.03, 0, 1, 0, 0}, c2 = c1;
+    c2.threads = 2;
+    ptpb_film *a = render_once(&c1, 5), *b = render_once(&c2, 5);
+    int w, h, t;
+    ptpb_film_dims(a, &w, &h, &t);
+    size_t n = (size_t)w * h * t * 3;
+    CHECK(memcmp(ptpb_film_data(a), ptpb_film_data(b), n * sizeof(float)) == 0);
+    double sum = 0;
+    for (size_t i = 0; i < n; i++)
+        sum += ptpb_film_data(a)[i];
+    printf("threads: 1 and 2 threads give the same film (sum %.6g)\n", sum);
+    CHECK(sum > 0);
+    CHECK(ptpb_film_samples(a) == 6);
+    ptpb_film_destroy(a);
+    ptpb_film_destroy(b);
+}
+
+/* Settings that parse but mean nothing valid fail the render with the key in the message. */
+static void test_bad_settings(void)
+{
+    const char *bad[][2] = {{"integrator.kernel=\"2d\"", "kernel"}, {"integrator.radius=-1", "radius"},
+                            {"integrator.alpha=1.5", "alpha"}, {"integrator.beta_t=1", "beta_t"},
+                            {"integrator.iterations=0", "iterations"}};
+    struct config c = {1.0, 1, 100, 1, 0.02, 0, 1, 0, 0};
+    char json[4096];
+    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true", 1,
+             "false");
+    for (int k = 0; k < 5; k++) {
+        ptpb_scene *s = phys_load(json, &bad[k][0], 1);
+        ptpb_render_options o;
+        ptpb_render_options_default(&o);
+        o.quiet = 1;
+        ptpb_film *f = NULL;
+        ptpb_error_clear();
+        ptpb_status st = ptpb_render(s, &o, &f);
+        CHECK(st == PTPB_ERR_SCENE && f == NULL);
+        CHECK(strstr(ptpb_error_message(), bad[k][1]) != NULL);
+        ptpb_scene_destroy(s);
+    }
+    printf("bad settings: %s\n", ptpb_error_message());
+}
+
+/* renderer.timeout stops between tiles and iterations; the film keeps what was done. */
+static void test_timeout(void)
+{
+    struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0};
+    char json[4096];
+    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true", 0,
+             "false");
+    const char *ov[] = {"renderer.timeout=0.5"};
+    ptpb_scene *s = phys_load(json, ov, 1);
+    ptpb_render_options o;
+    ptpb_render_options_default(&o);
+    o.quiet = 1;
+    ptpb_film *f = NULL;
+    CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
+    printf("timeout: interrupted %d after %.2f s with %llu samples per pixel\n", ptpb_film_interrupted(f),
+           ptpb_film_wall_seconds(f), (unsigned long long)ptpb_film_samples(f));
+    CHECK(ptpb_film_interrupted(f) == 1);
+    CHECK(ptpb_film_wall_seconds(f) < 5.0);
+    CHECK(ptpb_film_samples(f) > 0 && ptpb_film_samples(f) < 100000);
+    ptpb_film_destroy(f);
+    ptpb_scene_destroy(s);
+}
+
+/* ---------------------------------------------------------------- single scattering */
+
+/* Closed-form single scattering (as in test_single_scatter.c): along a camera ray with
+ * s = delta + D tan(theta), the integrand sigma_s f_p I exp(-sigma_t (s + r)) / D in theta,
+ * midpoint rule, sub x sub rays per pixel, each sample deposited with the film's rules
+ * (spread over [t - T, t + T] when T > 0). */
+static void reference(const struct ptpb_scene *s, int sub, int n, double T, double *out)
+{
+    const struct medium *m = &s->media[0];
+    const struct light *l = &s->lights[0];
+    const struct camera *cam = &s->camera;
+    struct ptpb_film *f;
+    film_create(cam->width, cam->height, &s->transient, &f);
+    for (int py = 0; py < cam->height; py++)
+        for (int px = 0; px < cam->width; px++) {
+            for (int a = 0; a < sub; a++)
+                for (int b = 0; b < sub; b++) {
+                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
+                    vec3 oc = v3_sub(l->position, cam->position);
+                    double delta = v3_dot(oc, d), D = v3_length(v3_sub(oc, v3_scale(d, delta)));
+                    double th0 = atan2(-delta, D), dth = (0.5 * PTPB_PI - th0) / n;
+                    for (int i = 0; i < n; i++) {
+                        double th = th0 + (i + 0.5) * dth, sr = delta + D * tan(th);
+                        vec3 x = v3_madd(cam->position, d, sr), tl = v3_sub(l->position, x);
+                        double r = v3_length(tl);
+                        double ph = phase_eval(&m->phase, v3_dot(d, v3_scale(tl, 1.0 / r)));
+                        rgb w = rgb_scale(rgb_mul(rgb_mul(m->sigma_s, l->intensity), rgb_exp_neg(m->sigma_t, sr + r)),
+                                          ph / D * dth / (sub * sub));
+                        double opl = m->ior * (s->transient.unwarp ? r : sr + r);
+                        double t = units_opl_to_ns(opl);
+                        if (T > 0)
+                            film_deposit_box(f, px, py, t - T, t + T, w, &l->profile);
+                        else
+                            film_deposit(f, px, py, t, w, &l->profile);
+                    }
+                }
+            f->samples[py * cam->width + px] = 1;
+        }
+    film_finish(f);
+    size_t cells = (size_t)cam->width * cam->height * f->bins * 3;
+    for (size_t i = 0; i < cells; i++)
+        out[i] = f->data[i];
+    ptpb_film_destroy(f);
+}
+
+/* Sums over pixels per (bin, channel) and over bins per (pixel, channel). */
+struct sums {
+    int nb, np;
+    double *bin, *pix;
+};
+
+static void sums_of(const double *cells, int w, int h, int T, int squared, struct sums *o)
+{
+    o->nb = T * 3;
+    o->np = w * h * 3;
+    o->bin = calloc(o->nb, sizeof(double));
+    o->pix = calloc(o->np, sizeof(double));
+    for (int p = 0; p < w * h; p++)
+        for (int j = 0; j < T; j++)
+            for (int c = 0; c < 3; c++) {
+                double v = cells[((size_t)p * T + j) * 3 + c];
+                v = squared ? v * v : v;
+                o->bin[j * 3 + c] += v;
+                o->pix[p * 3 + c] += v;
+            }
+    if (squared) {
+        for (int i = 0; i < o->nb; i++)
+            o->bin[i] = sqrt(o->bin[i]);
+        for (int i = 0; i < o->np; i++)
+            o->pix[i] = sqrt(o->pix[i]);
+    }
+}
+
+static void sums_free(struct sums *s)
+{
+    free(s->bin);
+    free(s->pix);
+}
+
+static double total(const double *v, int n)
+{
+    double t = 0;
+    for (int i = 0; i < n; i++)
+        t += v[i];
+    return t;
+}
+
+static void run_case(const char *name, struct config c, int runs)
+{
+    ptpb_scene *s = load(&c);
+    struct phys_stats st, st4;
+    double t0 = render_now_seconds();
+    phys_render_stats(s, runs, 1000, &st);
+    double t1 = render_now_seconds();
+    /* the same at 4 R for the kernel bias (its variance is 4x lower) */
+    struct config c4 = c;
+    c4.radius = 4 * c.radius;
+    ptpb_scene *s4 = load(&c4);
+    phys_render_stats(s4, runs / 2 > 2 ? runs / 2 : 3, 5000, &st4);
+    int w = st.w, h = st.h, T = st.bins;
+    size_t cells = (size_t)w * h * T * 3;
+    double *ref = malloc(cells * sizeof *ref), *ref2 = malloc(cells * sizeof *ref2);
+    reference(s, 6, 1500, c.time_bandwidth, ref);
+    reference(s, 12, 3000, c.time_bandwidth, ref2);
+    double *qe = malloc(cells * sizeof *qe);
+    for (size_t i = 0; i < cells; i++)
+        qe[i] = fabs(ref2[i] - ref[i]);
+    struct sums m, se, r, q, m4, se4;
+    sums_of(st.mean, w, h, T, 0, &m);
+    sums_of(st.se, w, h, T, 1, &se);
+    sums_of(ref2, w, h, T, 0, &r);
+    sums_of(qe, w, h, T, 0, &q);
+    sums_of(st4.mean, w, h, T, 0, &m4);
+    sums_of(st4.se, w, h, T, 1, &se4);
+    /* kernel bias at R = (bias at 4R) / 16, kept positive; add it to the quadrature error */
+    double bias4 = 0, bias4_se2 = 0;
+    for (int i = 0; i < m.nb; i++) {
+        q.bin[i] += fabs(m4.bin[i] - r.bin[i]) / 16.0 + 2.0 * se4.bin[i] / 16.0;
+        bias4 += m4.bin[i] - r.bin[i];
+        bias4_se2 += se4.bin[i] * se4.bin[i];
+    }
+    for (int i = 0; i < m.np; i++)
+        q.pix[i] += fabs(m4.pix[i] - r.pix[i]) / 16.0 + 2.0 * se4.pix[i] / 16.0;
+    /* late bins that only a handful of beams reach in all runs (se then underestimates the
+     * error, or is 0): an absolute floor of 1e-4 of the brightest bin */
+    double peak = 0;
+    for (int i = 0; i < m.nb; i++)
+        peak = fmax(peak, r.bin[i]);
+    for (int i = 0; i < m.nb; i++)
+        q.bin[i] += 1e-4 * peak;
+    double tot = total(r.bin, m.nb), tot_m = total(m.bin, m.nb), tot_se = 0;
+    for (int i = 0; i < m.nb; i++)
+        tot_se += se.bin[i] * se.bin[i];
+    tot_se = sqrt(tot_se);
+    printf("%s: %d runs in %.1f s; image total %.6g vs reference %.6g (%.2f%% +- %.2f%%); "
+           "kernel bias at 4R %.3f%% +- %.3f%% -> at R ~%.4f%%\n",
+           name, runs, t1 - t0, tot_m, tot, 100 * (tot_m / tot - 1), 100 * tot_se / tot, 100 * bias4 / tot,
+           100 * sqrt(bias4_se2) / tot, 100 * bias4 / tot / 16);
+    char what[256];
+    snprintf(what, sizeof what, "%s: per time bin", name);
+    CHECK(phys_compare(what, m.bin, se.bin, r.bin, q.bin, m.nb, 5.0, NULL) == 0);
+    snprintf(what, sizeof what, "%s: per pixel", name);
+    CHECK(phys_compare(what, m.pix, se.pix, r.pix, q.pix, m.np, 5.0, NULL) == 0);
+    CHECK(fabs(tot_m - tot) < 5 * tot_se + 0.01 * tot);
+    sums_free(&m), sums_free(&se), sums_free(&r), sums_free(&q), sums_free(&m4), sums_free(&se4);
+    free(ref), free(ref2), free(qe);
+    phys_stats_free(&st);
+    phys_stats_free(&st4);
+    ptpb_scene_destroy(s);
+    ptpb_scene_destroy(s4);
+}
+
+/* ---------------------------------------------------------------- against the path tracer */
+
+/* Multiple scattering (max_bounces 3) in fog around a glass sphere (with fog inside, at
+ * the glass's eta) before a coloured mirror: the camera sees only fog and specular
+ * surfaces, so the beams (which stop at diffuse surfaces) estimate everything the path
+ * tracer does. Two lights:
+ * - a small area light (a null quad that emits downwards): area emission, photons through
+ *   glass and off the mirror, the emitter seen through Fresnel reflections (rare camera
+ *   events: hence many camera samples per iteration);
+ * - a spot light whose cone misses the sphere and the mirror: spot emission, long beams.
+ * A point or spot light that shines on the specular objects is left out on purpose: the
+ * path tracer cannot sample paths that reach such a light through a specular chain
+ * (fog -> mirror -> light), which the beams include (they then read higher, rightly). */
+static const char *glass_fmt =
+    "{\"media\": [{\"name\": \"fog\", \"type\": \"homogeneous\", \"sigma_s\": [0.5, 0.6, 0.4],"
+    " \"sigma_a\": [0.05, 0.1, 0.05], \"phase_function\": {\"type\": \"henyey_greenstein\", \"g\": 0.3}}],"
+    " \"bsdfs\": [{\"name\": \"glass\", \"type\": \"dielectric\", \"ior\": 1.5},"
+    "   {\"name\": \"mirror\", \"type\": \"mirror\", \"albedo\": [0.9, 0.8, 0.7]}, {\"name\": \"pass\", \"type\": \"null\"}],"
+    " \"primitives\": [%s,"
+    "   {\"type\": \"sphere\", \"bsdf\": \"glass\", \"int_medium\": \"fog\", \"ext_medium\": \"fog\","
+    "    \"transform\": {\"position\": [0.15, 0, 2.2], \"scale\": 0.35}},"
+    "   {\"type\": \"quad\", \"bsdf\": \"mirror\", \"ext_medium\": \"fog\", \"int_medium\": \"fog\","
+    "    \"transform\": {\"position\": [0, 0, 3.2], \"rotation\": [-90, 0, 0], \"scale\": 3}}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [6, 4], \"fov\": 40, \"medium\": \"fog\","
+    "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
+    " \"integrator\": %s,"
+    " \"renderer\": {\"spp\": %d, \"seed\": 1},"
+    " \"transient\": {\"t_min\": 0, \"t_max\": 40, \"bins\": 20}}";
+
+static const char *area_light =
+    "{\"type\": \"quad\", \"bsdf\": \"pass\", \"emission\": [10, 15, 20], \"int_medium\": \"fog\","
+    " \"ext_medium\": \"fog\", \"transform\": {\"position\": [-0.4, 0.6, 1.6], \"rotation\": [0, 0, 180], \"scale\": 0.3}}";
+static const char *spot_light =
+    "{\"type\": \"spot\", \"position\": [-0.4, 0.6, 1.6], \"look_at\": [-0.4, 2.0, 1.2], \"emission\": [2, 3, 4],"
+    " \"angle\": 40, \"falloff\": 10, \"medium\": \"fog\"}";
+
+static void test_against_path_tracer(int quick, const char *light, int long_beams, int spp_iter, int pt_spp)
+{
+    char json[4096], integ[512];
+    int runs = quick ? 4 : 6;
+    snprintf(integ, sizeof integ,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
+             " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s}",
+             8, spp_iter, long_beams ? "true" : "false");
+    snprintf(json, sizeof json, glass_fmt, light, integ, 1);
+    ptpb_scene *sb = phys_load(json, NULL, 0);
+    snprintf(json, sizeof json, glass_fmt, light, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
+             quick ? pt_spp / 4 : pt_spp);
+    ptpb_scene *sp = phys_load(json, NULL, 0);
+    struct phys_stats a, b;
+    double t0 = render_now_seconds();
+    phys_render_stats(sb, runs, 100, &a);
+    double t1 = render_now_seconds();
+    phys_render_stats(sp, runs, 200, &b);
+    double t2 = render_now_seconds();
+    int w = a.w, h = a.h, T = a.bins;
+    size_t cells = (size_t)w * h * T * 3;
+    struct sums ma, sa, mb, sb_;
+    sums_of(a.mean, w, h, T, 0, &ma);
+    sums_of(a.se, w, h, T, 1, &sa);
+    sums_of(b.mean, w, h, T, 0, &mb);
+    sums_of(b.se, w, h, T, 1, &sb_);
+    /* combined errors; allowances: 1% of each value for the kernel bias, and 1e-4 of the
+     * brightest bin for late bins that few paths reach */
+    for (int i = 0; i < ma.nb; i++)
+        sa.bin[i] = sqrt(sa.bin[i] * sa.bin[i] + sb_.bin[i] * sb_.bin[i]);
+    for (int i = 0; i < ma.np; i++)
+        sa.pix[i] = sqrt(sa.pix[i] * sa.pix[i] + sb_.pix[i] * sb_.pix[i]);
+    double *qb = malloc(ma.nb * sizeof *qb), *qp = malloc(ma.np * sizeof *qp);
+    double peak = 0;
+    for (int i = 0; i < ma.nb; i++)
+        peak = fmax(peak, mb.bin[i]);
+    for (int i = 0; i < ma.nb; i++)
+        qb[i] = 0.01 * mb.bin[i] + 1e-4 * peak;
+    for (int i = 0; i < ma.np; i++)
+        qp[i] = 0.01 * mb.pix[i];
+    double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
+    const char *name = light == area_light ? "area light" : "spot light";
+    printf("glass and mirror in fog, %s, 3 bounces, %s beams: beams %.6g (%d runs, %.1f s), path tracer %.6g "
+           "(%d runs, %.1f s): %+.2f%%\n", name, long_beams ? "long" : "short", ta, runs, t1 - t0, tb, runs, t2 - t1,
+           100 * (ta / tb - 1));
+    char what[128];
+    snprintf(what, sizeof what, "glass, %s: per time bin", name);
+    CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
+    snprintf(what, sizeof what, "glass, %s: per pixel", name);
+    CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
+    double se_tot = 0;
+    for (int i = 0; i < ma.nb; i++)
+        se_tot += sa.bin[i] * sa.bin[i];
+    CHECK(fabs(ta - tb) < 5 * sqrt(se_tot) + 0.01 * tb);
+    (void)cells;
+    free(qb), free(qp);
+    sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sb_);
+    phys_stats_free(&a);
+    phys_stats_free(&b);
+    ptpb_scene_destroy(sb);
+    ptpb_scene_destroy(sp);
+}
+
+/* The same film with 1 and 2 threads in a scene with multiple scattering, specular
+ * chains and surface photons (a diffuse floor under the glass sphere). */
+static void test_threads_glass(void)
+{
+    char integ[512], json[4096], scene[4096];
+    snprintf(integ, sizeof integ,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 4, \"iterations\": 2,"
+             " \"photons_per_iteration\": 3000, \"spp_per_iteration\": 2, \"radius\": 0.02}");
+    snprintf(scene, sizeof scene, glass_fmt, area_light, integ, 1);
+    /* a lambert floor below everything */
+    const char *floor_prim = "{\"type\": \"quad\", \"bsdf\": {\"type\": \"lambert\", \"albedo\": 0.6},"
+                             " \"transform\": {\"position\": [0, -0.4, 2], \"scale\": 6}}, ";
+    const char *at = strstr(scene, "\"primitives\": [") + strlen("\"primitives\": [");
+    snprintf(json, sizeof json, "%.*s%s%s", (int)(at - scene), scene, floor_prim, at);
+    ptpb_film *f[2];
+    for (int k = 0; k < 2; k++) {
+        ptpb_scene *s = phys_load(json, NULL, 0);
+        ptpb_render_options o;
+        ptpb_render_options_default(&o);
+        o.quiet = 1;
+        o.threads = k + 1;
+        if (ptpb_render(s, &o, &f[k]) != PTPB_OK) {
+            fprintf(stderr, "render: %s\n", ptpb_error_message());
+            exit(2);
+        }
+        ptpb_scene_destroy(s);
+    }
+    int w, h, t;
+    ptpb_film_dims(f[0], &w, &h, &t);
+    size_t n = (size_t)w * h * t * 3;
+    double sum = 0;
+    for (size_t i = 0; i < n; i++)
+        sum += ptpb_film_data(f[0])[i];
+    printf("threads, glass + mirror + diffuse floor: 1 and 2 threads %s (sum %.6g)\n",
+           memcmp(ptpb_film_data(f[0]), ptpb_film_data(f[1]), n * sizeof(float)) ? "DIFFER" : "agree", sum);
+    CHECK(memcmp(ptpb_film_data(f[0]), ptpb_film_data(f[1]), n * sizeof(float)) == 0);
+    CHECK(sum > 0);
+    ptpb_film_destroy(f[0]);
+    ptpb_film_destroy(f[1]);
+}
+
+/* ---------------------------------------------------------------- surface photons */
+
+/* A diffuse plane lit by a point light in vacuum (the scene of test_transport.c): only the
+ * surface photons see it. Per pixel rho/pi I cos / d^2 at t = (|x - camera| + |x - light|)
+ * / c (unwarped: the light side only), sub-pixel quadrature reference. */
+static const char *plane_fmt =
+    "{\"bsdfs\": [{\"name\": \"white\", \"type\": \"lambert\", \"albedo\": [0.8, 0.5, 0.2]}],"
+    " \"primitives\": [{\"type\": \"quad\", \"bsdf\": \"white\", \"transform\": {\"scale\": 40}},"
+    "   {\"type\": \"point\", \"position\": [0.3, 1.0, -0.2], \"emission\": 2}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [5, 4], \"fov\": 50,"
+    "   \"transform\": {\"position\": [0.2, 2.0, 0.1], \"look_at\": [0, 0, 0], \"up\": [0, 0, -1]}},"
+    " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": 8,"
+    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": 16, \"surface_radius\": 0.02},"
+    " \"transient\": {\"t_min\": 2, \"t_max\": 16, \"bins\": 56, \"unwarp\": %s}}";
+
+static void plane_reference(const struct ptpb_scene *s, int sub, double *out)
+{
+    const struct camera *cam = &s->camera;
+    const struct light *l = &s->lights[0];
+    rgb albedo = s->bsdfs[s->shapes[0].bsdf].albedo;
+    struct ptpb_film *f;
+    film_create(cam->width, cam->height, &s->transient, &f);
+    for (int py = 0; py < cam->height; py++)
+        for (int px = 0; px < cam->width; px++) {
+            for (int a = 0; a < sub; a++)
+                for (int b = 0; b < sub; b++) {
+                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
+                    if (d.y >= 0)
+                        continue;
+                    double t = -cam->position.y / d.y;
+                    vec3 x = v3_madd(cam->position, d, t), tl = v3_sub(l->position, x);
+                    double r = v3_length(tl), cosl = tl.y / r;
+                    rgb v = rgb_scale(rgb_mul(albedo, l->intensity), PTPB_INV_PI * cosl / (r * r) / (sub * sub));
+                    film_deposit(f, px, py, units_opl_to_ns(s->transient.unwarp ? r : t + r), v, &l->profile);
+                }
+            f->samples[py * cam->width + px] = 1;
+        }
+    film_finish(f);
+    size_t n = (size_t)cam->width * cam->height * f->bins * 3;
+    for (size_t i = 0; i < n; i++)
+        out[i] = f->data[i];
+    ptpb_film_destroy(f);
+}
+
+static void test_surface_photons(int quick, int unwarp)
+{
+    char json[4096];
+    int runs = quick ? 4 : 8;
+    snprintf(json, sizeof json, plane_fmt, quick ? 50000 : 100000, unwarp ? "true" : "false");
+    ptpb_scene *s = phys_load(json, NULL, 0);
+    struct phys_stats st;
+    double t0 = render_now_seconds();
+    phys_render_stats(s, runs, 300, &st);
+    double t1 = render_now_seconds();
+    int w = st.w, h = st.h, T = st.bins;
+    size_t cells = (size_t)w * h * T * 3;
+    double *ref = malloc(cells * sizeof *ref), *ref2 = malloc(cells * sizeof *ref2), *qe = malloc(cells * sizeof *qe);
+    plane_reference(s, 16, ref);
+    plane_reference(s, 48, ref2);
+    for (size_t i = 0; i < cells; i++)
+        qe[i] = fabs(ref2[i] - ref[i]);
+    struct sums m, se, r, q;
+    sums_of(st.mean, w, h, T, 0, &m);
+    sums_of(st.se, w, h, T, 1, &se);
+    sums_of(ref2, w, h, T, 0, &r);
+    sums_of(qe, w, h, T, 0, &q);
+    /* allowances: the 2D kernel's bias (R_s = 2 cm on a field that varies over ~1 m), and
+     * 1e-3 of the brightest bin for the late bins of the far corners, which few photons reach */
+    double peak = 0;
+    for (int i = 0; i < m.nb; i++)
+        peak = fmax(peak, r.bin[i]);
+    for (int i = 0; i < m.nb; i++)
+        q.bin[i] += 0.005 * r.bin[i] + 1e-3 * peak;
+    for (int i = 0; i < m.np; i++)
+        q.pix[i] += 0.005 * r.pix[i];
+    double tm = total(m.bin, m.nb), tr = total(r.bin, m.nb);
+    printf("surface photons, plane, %s: %d runs in %.1f s; image total %.6g vs reference %.6g (%+.2f%%)\n",
+           unwarp ? "unwarped" : "warped", runs, t1 - t0, tm, tr, 100 * (tm / tr - 1));
+    char what[128];
+    snprintf(what, sizeof what, "surface photons, %s: per time bin", unwarp ? "unwarped" : "warped");
+    CHECK(phys_compare(what, m.bin, se.bin, r.bin, q.bin, m.nb, 5.0, NULL) == 0);
+    snprintf(what, sizeof what, "surface photons, %s: per pixel", unwarp ? "unwarped" : "warped");
+    CHECK(phys_compare(what, m.pix, se.pix, r.pix, q.pix, m.np, 5.0, NULL) == 0);
+    sums_free(&m), sums_free(&se), sums_free(&r), sums_free(&q);
+    free(ref), free(ref2), free(qe);
+    phys_stats_free(&st);
+    ptpb_scene_destroy(s);
+}
+
+/* ---------------------------------------------------------------- convergence */
+
+/* The error against the reference falls with the iterations (Eq. 19-20): the RMS error
+ * per cell (over time bins summed per pixel and channel) after 16 iterations is well
+ * below the one after 2, averaged over a few seeds. */
+static void test_convergence(int quick)
+{
+    struct config c = {1.0, 2, 5000, 2, 0.02, 0, 0, 0, 0};
+    int seeds = quick ? 3 : 6;
+    ptpb_scene *s = load(&c);
+    int w = s->camera.width, h = s->camera.height, T = s->transient.bins;
+    size_t cells = (size_t)w * h * T * 3;
+    double *ref = malloc(cells * sizeof *ref);
+    reference(s, 8, 2000, 0.0, ref);
+    ptpb_scene_destroy(s);
+    struct sums r;
+    sums_of(ref, w, h, T, 0, &r);
+    double rms[2] = {0, 0};
+    const int iters[2] = {2, 16};
+    for (int k = 0; k < 2; k++) {
+        c.iterations = iters[k];
+        for (int seed = 0; seed < seeds; seed++) {
+            ptpb_film *f = render_once(&c, 50 + seed);
+            double *cellv = malloc(cells * sizeof *cellv);
+            for (size_t i = 0; i < cells; i++)
+                cellv[i] = ptpb_film_data(f)[i];
+            struct sums m;
+            sums_of(cellv, w, h, T, 0, &m);
+            for (int i = 0; i < m.np; i++)
+                rms[k] += (m.pix[i] - r.pix[i]) * (m.pix[i] - r.pix[i]) / (m.np * seeds);
+            sums_free(&m);
+            free(cellv);
+            ptpb_film_destroy(f);
+        }
+        rms[k] = sqrt(rms[k]);
+    }
+    printf("convergence: per-pixel RMS error after 2 iterations %.4g, after 16 %.4g (ratio %.2f; n^-1/3 gives 0.5)\n",
+           rms[0], rms[1], rms[1] / rms[0]);
+    CHECK(rms[1] < 0.75 * rms[0]);
+    sums_free(&r);
+    free(ref);
+}
+
+int main(void)
+{
+    int quick = check_quick();
+    test_schedule();
+    test_film_box();
+    test_memory();
+    test_threads();
+    test_bad_settings();
+    test_timeout();
+    test_threads_glass();
+    test_convergence(quick);
+    test_surface_photons(quick, 0);
+    test_surface_photons(quick, 1);
+    test_against_path_tracer(quick, area_light, 0, 64, 8192);
+    test_against_path_tracer(quick, spot_light, 1, 8, 4096);
+    /* a run's estimate is right-skewed (beam x beam 1D: 1/sin(theta)), so each run keeps
+     * 8 iterations and quick mode only takes fewer runs */
+    int runs = quick ? 8 : 16, iters = 8;
+    struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0};
+    run_case("pulse eta 1, short beams", c, runs);
+    c.long_beams = 1;
+    run_case("pulse eta 1, long beams", c, runs);
+    c.long_beams = 0;
+    c.eta = 1.33;
+    run_case("pulse eta 1.33, short beams", c, runs);
+    c.unwarp = 1;
+    run_case("pulse unwarped eta 1.33, short beams", c, runs);
+    c.unwarp = 0;
+    c.time_bandwidth = 0.6;
+    run_case("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    return check_summary("test_photon_beams");
+}
