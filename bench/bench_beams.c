@@ -1,0 +1,103 @@
+/* bench_beams.c - throughput of the photon-beam machinery on the fixed benchmark scene
+ * (bench/scenes/cornell_fog_bench.json), with 1 and 2 threads:
+ *   - light paths traced per second and beams stored per second (photon_tracer_run),
+ *   - BVH build time over the beams,
+ *   - camera-ray x beam queries per second (1D: every camera ray of the image, its
+ *     first medium segment to the first surface, all beams within R reported), with
+ *     the mean number of beams found per query.
+ * Prints one line per figure and appends CSV lines. Usage: bench_beams [SCENE] [CSV] [PATHS] */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "camera/camera.h"
+#include "geometry/geometry.h"
+#include "integrators/integrator.h"
+#include "photons/beam_bvh.h"
+#include "photons/photon_tracer.h"
+#include "scene/scene.h"
+
+struct counter {
+    long found;
+};
+
+static void visit(void *ctx, const struct beam_hit *hit)
+{
+    (void)hit;
+    ((struct counter *)ctx)->found++;
+}
+
+static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, int threads, int repeat,
+                        long *found)
+{
+    const struct camera *c = &s->camera;
+    long total = 0;
+    double t0 = render_now_seconds();
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : total)
+    for (int i = 0; i < c->width * c->height * repeat; i++) {
+        int p = i % (c->width * c->height);
+        vec3 d = camera_ray_dir(c, p % c->width, p / c->width, 0.5, 0.5);
+        struct hit h;
+        /* the camera sits outside the box: start the segment at the open front */
+        int hit = geometry_intersect(s->geometry, c->position, d, 0.0, INFINITY, &h);
+        vec3 o = hit ? v3_madd(h.p, d, 1e-5) : c->position;
+        int hit2 = geometry_intersect(s->geometry, o, d, 0.0, INFINITY, &h);
+        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, 0};
+        struct counter k = {0};
+        beam_bvh_query(bvh, &q, visit, &k);
+        total += k.found;
+    }
+    *found = total;
+    return render_now_seconds() - t0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/cornell_fog_bench.json";
+    FILE *csv = argc > 2 && argv[2][0] ? fopen(argv[2], "a") : NULL;
+    int paths = argc > 3 ? atoi(argv[3]) : 100000;
+    ptpb_scene *s;
+    if (ptpb_scene_load(path, NULL, 0, NULL, &s) != PTPB_OK) {
+        fprintf(stderr, "bench_beams: %s\n", ptpb_error_message());
+        return 2;
+    }
+    double radius = 0.01 * bbox_diagonal(s->bounds);
+    for (int threads = 1; threads <= 2; threads++) {
+        struct photon_settings set = {paths, 8, 5, 0, 0, 1, INFINITY};
+        struct photon_tracer pt;
+        if (photon_tracer_init(&pt, s, &set) != PTPB_OK)
+            return 1;
+        photon_tracer_run(&pt, s, 0, threads); /* warm-up: arenas grow once */
+        double t0 = render_now_seconds();
+        int iters = 3;
+        for (int i = 1; i <= iters; i++)
+            photon_tracer_run(&pt, s, i, threads);
+        double trace = (render_now_seconds() - t0) / iters;
+        size_t beams = pt.beams.n;
+        struct beam_bvh bvh;
+        beam_bvh_init(&bvh);
+        t0 = render_now_seconds();
+        beam_bvh_build(&bvh, pt.beams.beams, beams, radius, threads);
+        double build = render_now_seconds() - t0;
+        long found;
+        int repeat = 4;
+        double q = query_all(s, &bvh, threads, repeat, &found);
+        double queries = (double)s->camera.width * s->camera.height * repeat;
+        printf("beams threads=%d paths=%d beams=%zu trace=%.3fs paths/s=%.0f beams/s=%.0f\n", threads, paths, beams,
+               trace, paths / trace, beams / trace);
+        printf("beams threads=%d bvh_build=%.3fs (%zu beams, R=%.4g m)\n", threads, build, beams, radius);
+        printf("beams threads=%d queries=%.0f time=%.3fs queries/s=%.0f beams_found/query=%.1f\n", threads, queries, q,
+               queries / q, found / queries);
+        if (csv) {
+            fprintf(csv, "beams_trace,%d,%d,%zu,%.4f,%.0f\n", threads, paths, beams, trace, beams / trace);
+            fprintf(csv, "beams_query,%d,%.0f,%.1f,%.4f,%.0f\n", threads, queries, found / queries, q, queries / q);
+        }
+        beam_bvh_fini(&bvh);
+        photon_tracer_fini(&pt);
+    }
+    if (csv)
+        fclose(csv);
+    ptpb_scene_destroy(s);
+    return 0;
+}
