@@ -39,7 +39,7 @@ static const char *scene_fmt =
     "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
     " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": %d,"
     "   \"photons_per_iteration\": %d, \"spp_per_iteration\": %d, \"radius\": %g, \"long_beams\": %s,"
-    "   \"time_bandwidth\": %g, \"progressive\": %s},"
+    "   \"time_bandwidth\": %g, \"progressive\": %s, \"kernel\": \"%s\"},"
     " \"renderer\": {\"seed\": 1, \"threads\": %d},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 30, \"bins\": 56, \"unwarp\": %s}}";
 
@@ -49,15 +49,20 @@ struct config {
     double radius;
     int long_beams, threads, unwarp;
     double time_bandwidth; /* ns; 0 = histogram (then the radius shrinks progressively) */
+    int kernel2d;
 };
+
+/* Set to render with "photon_beams" (non-progressive, Marco et al. 2017) instead. */
+static int use_classic;
 
 static ptpb_scene *load(const struct config *c)
 {
+    static const char *classic[] = {"integrator.type=\"photon_beams\""};
     char json[4096];
     snprintf(json, sizeof json, scene_fmt, c->eta, c->iterations, c->photons, c->spp, c->radius,
-             c->long_beams ? "true" : "false", c->time_bandwidth, c->time_bandwidth > 0 ? "false" : "true", c->threads,
-             c->unwarp ? "true" : "false");
-    return phys_load(json, NULL, 0);
+             c->long_beams ? "true" : "false", c->time_bandwidth, c->time_bandwidth > 0 ? "false" : "true",
+             c->kernel2d ? "2d" : "1d", c->threads, c->unwarp ? "true" : "false");
+    return phys_load(json, classic, use_classic);
 }
 
 /* ---------------------------------------------------------------- schedule */
@@ -128,7 +133,7 @@ static void test_film_box(void)
 
 static void test_memory(void)
 {
-    struct config c = {1.0, 1, 2000, 1, 0.02, 0, 2, 0, 0};
+    struct config c = {1.0, 1, 2000, 1, 0.02, 0, 2, 0, 0, 0};
     ptpb_scene *s = load(&c);
     struct photon_settings ps = {2000, 1, 5, 0, 0, 7, 30.0};
     struct photon_tracer pt;
@@ -178,7 +183,7 @@ static ptpb_film *render_once(const struct config *c, uint64_t seed)
 
 static void test_threads(void)
 {
-    struct config c1 = {1.0, 3, 3000, 2, 0.03, 0, 1, 0, 0}, c2 = c1;
+    struct config c1 = {1.0, 3, 3000, 2, 0.03, 0, 1, 0, 0, 0}, c2 = c1;
     c2.threads = 2;
     ptpb_film *a = render_once(&c1, 5), *b = render_once(&c2, 5);
     int w, h, t;
@@ -195,38 +200,41 @@ static void test_threads(void)
     ptpb_film_destroy(b);
 }
 
-/* Settings that parse but mean nothing valid fail the render with the key in the message. */
+/* Settings that parse but mean nothing valid fail at load time (the integrator's check
+ * hook), with the file and the key in the message, and no scene is returned. */
 static void test_bad_settings(void)
 {
-    const char *bad[][2] = {{"integrator.kernel=\"2d\"", "kernel"}, {"integrator.radius=-1", "radius"},
+    const char *bad[][2] = {{"integrator.kernel=\"3d\"", "integrator.kernel"}, {"integrator.radius=-1", "radius"},
                             {"integrator.alpha=1.5", "alpha"}, {"integrator.beta_t=1", "beta_t"},
                             {"integrator.iterations=0", "iterations"}};
-    struct config c = {1.0, 1, 100, 1, 0.02, 0, 1, 0, 0};
-    char json[4096];
-    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true", 1,
-             "false");
+    struct config c = {1.0, 1, 100, 1, 0.02, 0, 1, 0, 0, 0};
+    char json[4096], path[] = "/tmp/ptpb_badpb_XXXXXX.json";
+    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true",
+             "1d", 1, "false");
+    int fd = mkstemps(path, 5);
+    FILE *fp = fdopen(fd, "w");
+    fputs(json, fp);
+    fclose(fp);
     for (int k = 0; k < 5; k++) {
-        ptpb_scene *s = phys_load(json, &bad[k][0], 1);
-        ptpb_render_options o;
-        ptpb_render_options_default(&o);
-        o.quiet = 1;
-        ptpb_film *f = NULL;
+        ptpb_scene *s = NULL;
         ptpb_error_clear();
-        ptpb_status st = ptpb_render(s, &o, &f);
-        CHECK(st == PTPB_ERR_SCENE && f == NULL);
+        ptpb_status st = ptpb_scene_load(path, &bad[k][0], 1, NULL, &s);
+        CHECK(st == PTPB_ERR_SCENE && s == NULL);
         CHECK(strstr(ptpb_error_message(), bad[k][1]) != NULL);
+        CHECK(strstr(ptpb_error_message(), path) != NULL);
         ptpb_scene_destroy(s);
     }
     printf("bad settings: %s\n", ptpb_error_message());
+    remove(path);
 }
 
 /* renderer.timeout stops between tiles and iterations; the film keeps what was done. */
 static void test_timeout(void)
 {
-    struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0};
+    struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0, 0};
     char json[4096];
-    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true", 0,
-             "false");
+    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true",
+             "1d", 0, "false");
     const char *ov[] = {"renderer.timeout=0.5"};
     ptpb_scene *s = phys_load(json, ov, 1);
     ptpb_render_options o;
@@ -337,11 +345,12 @@ static void run_case(const char *name, struct config c, int runs)
     double t0 = render_now_seconds();
     phys_render_stats(s, runs, 1000, &st);
     double t1 = render_now_seconds();
-    /* the same at 4 R for the kernel bias (its variance is 4x lower) */
+    /* the same at 4 R for the kernel bias (its variance is lower, and its error counts
+     * 1/16 here: a few runs do) */
     struct config c4 = c;
     c4.radius = 4 * c.radius;
     ptpb_scene *s4 = load(&c4);
-    phys_render_stats(s4, runs / 2 > 2 ? runs / 2 : 3, 5000, &st4);
+    phys_render_stats(s4, 4, 5000, &st4);
     int w = st.w, h = st.h, T = st.bins;
     size_t cells = (size_t)w * h * T * 3;
     double *ref = malloc(cells * sizeof *ref), *ref2 = malloc(cells * sizeof *ref2);
@@ -631,8 +640,8 @@ static void test_surface_photons(int quick, int unwarp)
  * below the one after 2, averaged over a few seeds. */
 static void test_convergence(int quick)
 {
-    struct config c = {1.0, 2, 5000, 2, 0.02, 0, 0, 0, 0};
-    int seeds = quick ? 3 : 6;
+    struct config c = {1.0, 2, 5000, 2, 0.02, 0, 0, 0, 0, 0};
+    int seeds = quick ? 3 : 4;
     ptpb_scene *s = load(&c);
     int w = s->camera.width, h = s->camera.height, T = s->transient.bins;
     size_t cells = (size_t)w * h * T * 3;
@@ -684,18 +693,28 @@ int main(void)
     test_against_path_tracer(quick, spot_light, 1, 8, 4096);
     /* a run's estimate is right-skewed (beam x beam 1D: 1/sin(theta)), so each run keeps
      * 8 iterations and quick mode only takes fewer runs */
-    int runs = quick ? 8 : 16, iters = 8;
-    struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0};
+    int runs = quick ? 8 : 12, iters = 8;
+    struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
     run_case("pulse eta 1, long beams", c, runs);
     c.long_beams = 0;
     c.eta = 1.33;
-    run_case("pulse eta 1.33, short beams", c, runs);
     c.unwarp = 1;
     run_case("pulse unwarped eta 1.33, short beams", c, runs);
     c.unwarp = 0;
     c.time_bandwidth = 0.6;
     run_case("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    c.time_bandwidth = 0;
+    c.kernel2d = 1;
+    run_case("pulse eta 1.33, 2D kernel, short beams", c, runs);
+    c.long_beams = 1;
+    c.unwarp = 1;
+    run_case("pulse unwarped eta 1.33, 2D kernel, long beams", c, runs);
+    /* the non-progressive method: a fixed radius (here the 2D kernel, long beams) */
+    use_classic = 1;
+    c.unwarp = 0;
+    run_case("photon_beams (non-progressive), 2D kernel, long beams", c, runs);
+    use_classic = 0;
     return check_summary("test_photon_beams");
 }

@@ -1,11 +1,13 @@
 /* photon_beams.c - "progressive_photon_beams": progressive transient photon beams
- * (Marco et al. 2019), beam x beam 1D estimate (Jarosz et al. 2011).
+ * (Marco et al. 2019), beam x beam 1D and 2D estimates (Jarosz et al. 2011), plus surface
+ * photons (progressive photon mapping) where camera paths end.
  *
  * Keys of the "integrator" object (beyond type, max_bounces, rr_depth):
  *   iterations             int >= 1    16      progressive iterations (renderer.spp unused)
  *   photons_per_iteration  int >= 1    10000   light paths M traced per iteration
  *   spp_per_iteration      int >= 1    1       camera samples per pixel per iteration
- *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R)
+ *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R);
+ *                                              "2d" = beam x beam 2D, box K2 = 1/(pi R^2)
  *   radius                 metres > 0  0.01 * scene bounds diagonal   R_1
  *   alpha                  (0, 1)      2/3     shrinking rate (Eq. 20)
  *   time_bandwidth         ns >= 0     0       T_1, half-width of a temporal box kernel
@@ -24,13 +26,14 @@
  * pixel against them; the film averages over all samples, so L_n = (1/n) sum_i L_i and
  * only one iteration's beams are held. Then R_{i+1} = R_i ((i + alpha) / (i + 1))^beta_R
  * (beta_R = 1 for the histogram: all the shrinking goes to the 1D kernel, as in
- * progressive photon beams; 1 - beta_t with a temporal kernel).
+ * progressive photon beams; 1 - beta_t with a temporal kernel; halved for the 2D kernel,
+ * whose variance grows as 1/R^2).
  * Camera paths (same pixel sampling and (seed, pixel, sample) streams as the path
  * tracer) follow specular chains (mirror, dielectric: weights with radiance_scale; null
  * boundaries) and end at the first diffuse surface, where the surface photons within R_s
  * add f_r Phi_p / (pi R_s^2) (progressive photon mapping); area lights seen through the
- * chain are added. Along every medium segment [0, s_surface) each beam of the same medium whose
- * closest approach u <= R adds (Eq. 9, 17)
+ * chain are added. Along every medium segment [0, s_surface) each beam of the same medium
+ * whose closest approach u <= R adds (Eq. 9, 17)
  *   K1(u) Phi_b sigma_s f_p(dot(w_b, -w)) Tr_b(s_b) Tr(s_r) / sin(theta)
  * with Tr_b = exp(-sigma_t s_b) for long beams and exp(-sigma_t s_b) / avg_c exp(-sigma_t,c
  * s_b) for short beams (the probability that spectral-MIS free flight passed s_b; 1 for
@@ -41,7 +44,8 @@
  * vertex) and is deposited as a pulse (histogram, Eq. 17) or, with time_bandwidth T > 0,
  * spread uniformly over [t - T, t + T] (box K_T, Eq. 18; each bin gets the kernel's
  * integral over it, convolved exactly with the emission profile). Unwarp leaves out the
- * camera part. Not yet: the 2D beam kernel, final gathering. */
+ * camera part. The 2D kernel (visit_beam2d) integrates along the ray's chord through each
+ * beam's cylinder instead (Eq. 10, 15-16). Not yet: final gathering. */
 #include <math.h>
 #include <omp.h>
 #include <string.h>
@@ -62,13 +66,16 @@ struct pb_settings {
     int iterations, photons, spp;
     double radius, surface_radius, alpha, time_bandwidth, beta_t;
     int progressive, long_beams, surface_photons;
+    int kernel2d;   /* 0: beam x beam 1D, 1: beam x beam 2D */
 };
 
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
                                    "long_beams", "surface_photons", "surface_radius", NULL};
 
-static ptpb_status parse_settings(const struct ptpb_scene *s, struct pb_settings *o)
+/* classic: the non-progressive transient photon beams of Marco et al. 2017 ("photon_beams"):
+ * the same keys, with the 2D kernel and a fixed radius by default. */
+static ptpb_status parse_settings(const struct ptpb_scene *s, int classic, struct pb_settings *o)
 {
     struct params p;
     const char *kernel;
@@ -78,18 +85,21 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, struct pb_settings
     if ((st = params_int(&p, "iterations", 16, 1, &o->iterations)) ||
         (st = params_int(&p, "photons_per_iteration", 10000, 1, &o->photons)) ||
         (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp)) ||
-        (st = params_string(&p, "kernel", "1d", &kernel)) ||
+        (st = params_string(&p, "kernel", classic ? "2d" : "1d", &kernel)) ||
         (st = params_double(&p, "radius", diag > 0 ? 0.01 * diag : 0.01, &o->radius)) ||
         (st = params_double(&p, "alpha", 2.0 / 3.0, &o->alpha)) ||
         (st = params_double_min(&p, "time_bandwidth", 0.0, 0.0, &o->time_bandwidth)) ||
         (st = params_double(&p, "beta_t", o->time_bandwidth > 0 ? 0.5 : 0.0, &o->beta_t)) ||
-        (st = params_bool(&p, "progressive", 1, &o->progressive)) ||
+        (st = params_bool(&p, "progressive", !classic, &o->progressive)) ||
         (st = params_bool(&p, "long_beams", 0, &o->long_beams)) ||
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
-    if (strcmp(kernel, "1d") != 0)
-        return params_error(&p, "kernel", "\"%s\" is not implemented (only \"1d\", beam x beam 1D)", kernel);
+    o->kernel2d = strcmp(kernel, "2d") == 0;
+    if (!o->kernel2d && strcmp(kernel, "1d") != 0)
+        return params_error(&p, "kernel", "expected \"1d\" or \"2d\" (beam x beam), got \"%s\"", kernel);
+    if (o->kernel2d && o->time_bandwidth > 0)
+        return params_error(&p, "time_bandwidth", "must be 0 with the 2d kernel (its chord already spreads time)");
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
     if (!(o->surface_radius > 0))
@@ -111,7 +121,7 @@ struct cam {
     double R;        /* kernel radius, metres */
     double R_s;      /* surface photon radius, metres */
     double T;        /* temporal box half-width, ns (0: histogram) */
-    int long_beams, unwarp, max_bounces, rr_depth;
+    int kernel2d, long_beams, unwarp, max_bounces, rr_depth;
     int px, py;
     rng *r;
 };
@@ -192,6 +202,47 @@ static void visit_photon(void *ctx, const struct photon *p, double dist2)
     deposit_kernel(g->c, p->opl0 + (g->c->unwarp ? 0.0 : g->opl), v, p->light);
 }
 
+/* Beam x beam 2D (Eq. 10, 15-16): along the chord [a, b] of the ray through the beam's
+ * cylinder, s_b(s) = s_b + (s - s_r) cos, so Tr_b(s_b(s)) Tr(s) = exp(-sigma_t (s_b(a) +
+ * a)) exp(-sigma_t (1 + cos)(s - a)) integrates in closed form; short beams divide by
+ * the probability of reaching s_b at the chord's middle (exact for grey media). K2 =
+ * 1/(pi R^2). Time: linear in s along the chord, spread uniformly over its range (W_2D). */
+static void visit_beam2d(void *ctx, const struct beam_hit *h)
+{
+    const struct segment *g = ctx;
+    const struct cam *c = g->c;
+    const struct medium *m = g->m;
+    const struct beam *b = h->b;
+    double cs = v3_dot(g->w, b->d), a = h->s_lo, len = h->s_hi - h->s_lo;
+    double sb_a = h->s_b + (a - h->s_r) * cs, sb_b = h->s_b + (h->s_hi - h->s_r) * cs;
+    double iv[3];
+    for (int k = 0; k < 3; k++) {
+        double sigma = rgb_channel(m->sigma_t, k), x = sigma * (1.0 + cs) * len;
+        double span = x > 1e-9 ? -expm1(-x) / (sigma * (1.0 + cs)) : len;
+        iv[k] = exp(-sigma * (sb_a + a)) * span;
+    }
+    rgb integral = rgb_make(iv[0], iv[1], iv[2]);
+    if (!c->long_beams) {
+        double p_reach = rgb_avg(medium_transmittance(m, 0.5 * (sb_a + sb_b)));
+        if (!(p_reach > 0))
+            return;
+        integral = rgb_scale(integral, 1.0 / p_reach);
+    }
+    double ph = phase_eval(&m->phase, -cs);
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, integral));
+    v = rgb_scale(v, ph / (PTPB_PI * c->R * c->R));
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    double opl_a = b->opl0 + b->eta * sb_a, opl_b = b->opl0 + b->eta * sb_b;
+    if (!c->unwarp) {
+        opl_a += g->opl + g->eta * a;
+        opl_b += g->opl + g->eta * h->s_hi;
+    }
+    double delay = m->delay.type != DELAY_NONE ? medium_sample_delay_ns(m, c->r) : 0.0;
+    double t0 = units_opl_to_ns(fmin(opl_a, opl_b)) + delay, t1 = units_opl_to_ns(fmax(opl_a, opl_b)) + delay;
+    film_deposit_box(c->film, c->px, c->py, t0, t1, v, &c->s->lights[b->light].profile);
+}
+
 static int russian_roulette(const struct cam *c, int events, rgb *beta)
 {
     if (events < c->rr_depth)
@@ -220,8 +271,8 @@ static void trace_camera(const struct cam *c, double u, double v)
             const struct medium *m = &s->media[reg.medium];
             if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
                 struct segment g = {c, m, w, beta, opl, reg.eta};
-                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events};
-                beam_bvh_query(c->bvh, &q, visit_beam, &g);
+                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events, c->kernel2d};
+                beam_bvh_query(c->bvh, &q, c->kernel2d ? visit_beam2d : visit_beam, &g);
             }
             beta = rgb_mul(beta, medium_transmittance(m, t_hit));
         }
@@ -309,10 +360,11 @@ static int camera_pass(const struct cam *base, const struct render_context *ctx,
 
 /* ---------------------------------------------------------------- the progressive driver */
 
-static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx,
+                                 int classic)
 {
     struct pb_settings set;
-    ptpb_status st = parse_settings(s, &set);
+    ptpb_status st = parse_settings(s, classic, &set);
     if (st != PTPB_OK)
         return st;
     struct photon_settings ps = {set.photons, s->integrator.max_bounces, s->integrator.rr_depth, set.long_beams,
@@ -326,11 +378,13 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     photon_grid_init(&grid);
     struct progressive sched, sched_s;
     double beta_t = set.time_bandwidth > 0 ? set.beta_t : 0.0;
-    progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, 1.0 - beta_t, beta_t);
+    /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
+    double beta_r = (1.0 - beta_t) / (set.kernel2d ? 2.0 : 1.0);
+    progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, beta_r, beta_t);
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
     struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
-                       set.time_bandwidth, set.long_beams, film->unwarp, s->integrator.max_bounces,
+                       set.time_bandwidth, set.kernel2d, set.long_beams, film->unwarp, s->integrator.max_bounces,
                        s->integrator.rr_depth, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set.iterations, "iterations", ctx->progress);
@@ -351,6 +405,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
         base.T = sched.T;
         stop = camera_pass(&base, ctx, it * set.spp, (it + 1) * set.spp);
         done = it + 1;
+        if (!stop)
+            render_iteration_done(ctx, film, done);
         if (set.progressive) {
             progressive_advance(&sched);
             progressive_advance(&sched_s);
@@ -365,10 +421,40 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     return st;
 }
 
+static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    return render_method(s, film, ctx, 0);
+}
+
+static ptpb_status render_classic(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    return render_method(s, film, ctx, 1);
+}
+
+static ptpb_status check(const struct ptpb_scene *s)
+{
+    struct pb_settings o;
+    return parse_settings(s, 0, &o);
+}
+
+static ptpb_status check_classic(const struct ptpb_scene *s)
+{
+    struct pb_settings o;
+    return parse_settings(s, 1, &o);
+}
+
 const struct integrator_desc integrator_progressive_photon_beams = {
     "progressive_photon_beams",
-    "progressive transient photon beams, beam x beam 1D (Marco et al. 2019)",
+    "progressive transient photon beams, beam x beam 1D or 2D (Marco et al. 2019)",
     keys,
     render,
-    NULL,
+    check,
+};
+
+const struct integrator_desc integrator_photon_beams = {
+    "photon_beams",
+    "non-progressive transient photon beams, beam x beam 2D, fixed radius (Marco et al. 2017)",
+    keys,
+    render_classic,
+    check_classic,
 };

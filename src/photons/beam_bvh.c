@@ -9,7 +9,9 @@
  * on the thread count.
  * Query: slab test of the segment against the inflated boxes; at a leaf, the closest
  * approach of the two lines (s_r on the ray, s_b on the beam) is accepted when
- * u <= R, 0 <= s_r < s_max and t0 <= s_b < t1 of the piece. */
+ * u <= R, 0 <= s_r < s_max and t0 <= s_b < t1 of the piece (1D); for 2D, when the chord
+ * through the cylinder is not empty and its middle projects into the piece (that ray
+ * point lies inside the piece's inflated box, so the piece is always visited). */
 #include "photons/beam_bvh.h"
 
 #include <math.h>
@@ -260,7 +262,35 @@ static inline int slab(const bbox *b, vec3 o, vec3 inv, double s_max)
     return t0 <= t1;
 }
 
-/* Closest approach of the ray and the beam's line; 1 if it lies in the piece and within R. */
+/* The chord of the ray segment through the beam segment's cylinder of radius R
+ * (|x(s) - beam line| <= R and the projection s_b(s) = s_b + (s - s_r) cos in [0, L]);
+ * 1 if it is not empty and its middle projects into this piece. */
+static int chord(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
+                 struct beam_hit *h)
+{
+    const struct beam *b = h->b;
+    double half = sqrt(fmax(0.0, t->radius * t->radius - h->u * h->u)) / h->sin_theta;
+    double lo = mx(0.0, h->s_r - half), hi = mn(q->s_max, h->s_r + half);
+    double c = v3_dot(q->d, b->d);
+    if (c != 0) {
+        double s0 = h->s_r - h->s_b / c, s1 = h->s_r + (b->length - h->s_b) / c;
+        lo = mx(lo, mn(s0, s1));
+        hi = mn(hi, mx(s0, s1));
+    } else if (!(h->s_b >= 0 && h->s_b <= b->length)) {
+        return 0;
+    }
+    if (!(hi > lo))
+        return 0;
+    double sb_mid = h->s_b + (0.5 * (lo + hi) - h->s_r) * c;
+    int last = p->t1 >= b->length;
+    if (!(sb_mid >= p->t0 && (sb_mid < p->t1 || (last && sb_mid <= p->t1))))
+        return 0;
+    h->s_lo = lo;
+    h->s_hi = hi;
+    return 1;
+}
+
+/* The closest approach of the ray and the beam's line, tested as the query asks. */
 static int closest(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
                    struct beam_hit *h)
 {
@@ -272,7 +302,7 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     vec3 dd = v3_sub(b->o, q->o);
     double cw = v3_dot(q->d, b->d), dw = v3_dot(dd, q->d), db = v3_dot(dd, b->d);
     double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2;
-    if (!(s_b >= p->t0 && s_b < p->t1 && s_r >= 0 && s_r < q->s_max))
+    if (!q->chord && !(s_b >= p->t0 && s_b < p->t1 && s_r >= 0 && s_r < q->s_max))
         return 0;
     /* the distance of two lines: |dd . (d x d_b)| / |d x d_b| */
     double sin_t = sqrt(sin2), u = fabs(v3_dot(dd, c)) / sin_t;
@@ -283,7 +313,8 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     h->s_b = s_b;
     h->u = u;
     h->sin_theta = sin_t;
-    return 1;
+    h->s_lo = h->s_hi = s_r;
+    return q->chord ? chord(t, q, p, h) : 1;
 }
 
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)

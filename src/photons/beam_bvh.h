@@ -6,8 +6,9 @@
  * The tree is a binned-SAH BVH rebuilt each iteration into arrays that are reused, not
  * freed. A query walks the tree with a fixed stack (no allocation) and reports every
  * beam whose closest approach to the ray segment lies within R, with both closest points
- * inside their segments; a beam is reported at most once (the piece that holds its closest
- * point reports it). Queries are thread safe after the build. */
+ * inside their segments (1D), or whose cylinder of radius R the ray segment crosses (2D);
+ * a beam is reported at most once (by the piece that holds the beam point of the closest
+ * approach, or of the chord's middle). Queries are thread safe after the build. */
 #ifndef PTPB_PHOTONS_BEAM_BVH_H
 #define PTPB_PHOTONS_BEAM_BVH_H
 
@@ -44,20 +45,24 @@ struct beam_bvh {
 };
 
 /* A camera ray segment o + s d, s in [0, s_max), in medium `medium`; only beams with
- * events <= max_events are reported. */
+ * events <= max_events are reported. chord: 0 = 1D queries (the closest points of the
+ * two lines, both inside their segments, within R); 1 = 2D queries (the chord of the ray
+ * through the beam segment's cylinder of radius R, clipped to the ray segment). */
 struct beam_query {
     vec3 o, d;
     double s_max;
     int medium;
     int max_events;
+    int chord;
 };
 
 struct beam_hit {
     const struct beam *b;
-    double s_r;        /* closest point on the ray */
-    double s_b;        /* closest point on the beam */
-    double u;          /* distance between the two points (<= R) */
+    double s_r;        /* closest point on the ray (line) */
+    double s_b;        /* closest point on the beam (line) */
+    double u;          /* distance between the two lines (<= R) */
     double sin_theta;  /* |d x b->d| */
+    double s_lo, s_hi; /* chord queries: the ray interval inside the beam's cylinder */
 };
 
 typedef void (*beam_visit_fn)(void *ctx, const struct beam_hit *hit);

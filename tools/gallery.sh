@@ -1,0 +1,91 @@
+#!/bin/sh
+# Re-creates the README gallery (docs/gallery/) with ptpb's own commands.
+#   tools/gallery.sh            render every scene at its preview preset, then convert
+#   RENDER=0 tools/gallery.sh   only redo the conversions from existing renders
+# Renders go to $GALLERY_TMP (default /tmp/gallery/NAME). Each render's wall time is
+# printed. ffmpeg is used only to turn ptpb video's MP4 into a small animated WebP and to put
+# four of ptpb render's frame PNGs side by side.
+set -eu
+cd "$(dirname "$0")/.."
+PTPB=${PTPB:-build/ptpb}
+TMP=${GALLERY_TMP:-/tmp/gallery}
+OUTD=docs/gallery
+RENDER=${RENDER:-1}
+STREAK_ROW=${STREAK_ROW:-80}
+THREADS=${THREADS:-2}
+mkdir -p "$TMP" "$OUTD"
+echo "load before the renders: $(cut -d" " -f1-3 /proc/loadavg) on $(nproc) cores, --threads $THREADS"
+
+# render NAME DIR ARGS...: ptpb render scenes/NAME.json -o DIR ARGS, timed
+render() {
+    name=$1; dir=$2; shift 2
+    [ "$RENDER" = 1 ] || return 0
+    rm -rf "$dir"
+    t0=$(date +%s.%N)
+    "$PTPB" render "scenes/$name.json" -o "$dir" --threads "$THREADS" "$@" >"$dir.log" 2>&1 ||
+        { cat "$dir.log"; exit 1; }
+    t1=$(date +%s.%N)
+    printf 'render %-28s %6.1f s   (%s)\n' "$(basename "$dir")" \
+        "$(echo "$t1 - $t0" | bc)" "$*"
+}
+
+# anim MP4 OUT.webp WIDTH FPS QUALITY: a small looping animated WebP of ptpb video's
+# MP4 (GitHub shows animated WebP in READMEs; a GIF of these noisy frames is 2-5x larger)
+anim() {
+    ffmpeg -v error -y -i "$1" -vf "fps=$4,scale=$3:-1:flags=lanczos" \
+        -c:v libwebp -lossless 0 -q:v "$5" -compression_level 6 -loop 0 "$2"
+}
+
+# strip DIR OUT.png B1 B2 B3 B4: four frame PNGs of ptpb render side by side
+strip() {
+    d=$1; o=$2; shift 2
+    set -- "$d/frames/frame_$(printf %04d "$1").png" "$d/frames/frame_$(printf %04d "$2").png" \
+           "$d/frames/frame_$(printf %04d "$3").png" "$d/frames/frame_$(printf %04d "$4").png"
+    ffmpeg -v error -y -i "$1" -i "$2" -i "$3" -i "$4" -filter_complex \
+        "[0][1][2][3]hstack=inputs=4" -frames:v 1 "$o"
+}
+
+# ---- renders: each scene at its preview preset (scenes/README.md) ----
+render cornell_fog      "$TMP/cornell_fog"      --set renderer.spp=256
+render cornell_spheres  "$TMP/cornell_spheres"  --set 'camera.resolution=[128,128]' --set integrator.iterations=4
+render cornell_spheres  "$TMP/cornell_spheres_unwarped" --set 'camera.resolution=[128,128]' --set integrator.iterations=4 --set transient.unwarp=true
+render mirrors          "$TMP/mirrors"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 1.5
+render pumpkin          "$TMP/pumpkin"          --set 'camera.resolution=[160,120]' --set renderer.spp=128 --exposure 2
+render soccer           "$TMP/soccer"           --set 'camera.resolution=[240,180]' --set integrator.iterations=16 --set integrator.photons_per_iteration=50000
+render juice            "$TMP/juice"            --set 'camera.resolution=[160,120]' --set integrator.iterations=4 --set integrator.photons_per_iteration=100000
+
+# ---- conversions into docs/gallery ----
+# still NAME B1 B2 B3 B4: steady image and a strip of four frames (bin numbers)
+still() {
+    cp "$TMP/$1/steady.png" "$OUTD/$1_steady.png"
+    strip "$TMP/$1" "$OUTD/$1_frames.png" "$2" "$3" "$4" "$5"
+}
+# movie NAME WIDTH FPS QUALITY [ptpb video options]: the animated preview
+movie() {
+    name=$1; w=$2; fps=$3; q=$4; shift 4
+    "$PTPB" video "$TMP/$name" --fps "$fps" "$@" -o "$TMP/$name.mp4" >/dev/null
+    anim "$TMP/$name.mp4" "$OUTD/$name.webp" "$w" "$fps" "$q"
+}
+
+still cornell_fog       6 12 22 31
+still cornell_spheres  32 38 42 50
+still mirrors          15 32 52 72
+still pumpkin           0  4 12 25
+still soccer            3  8 13 18
+still juice             1  3  6 12
+
+movie cornell_fog      192 12 50
+movie cornell_spheres  192 12 50
+movie mirrors          240 12 40 --exposure 1.5
+movie pumpkin          240 12 50 --exposure 2
+movie soccer           240 12 50
+movie juice            240 12 50
+
+# cornell_spheres: warped vs unwarped side by side, and a streak image (x-t) of one row
+"$PTPB" video "$TMP/cornell_spheres" --side-by-side "$TMP/cornell_spheres_unwarped" \
+    --labels warped,unwarped --fps 12 -o "$TMP/cornell_spheres_sbs.mp4" >/dev/null
+anim "$TMP/cornell_spheres_sbs.mp4" "$OUTD/cornell_spheres_warped_unwarped.webp" 320 12 35
+"$PTPB" streak "$TMP/cornell_spheres" --row $STREAK_ROW -o "$OUTD/cornell_spheres_streak.png" >/dev/null
+
+ls -l "$OUTD"
+du -sh "$OUTD"
