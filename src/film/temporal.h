@@ -5,8 +5,9 @@
  * Epanechnikov K = 3/(4h) (1 - (x/h)^2). Emission profiles compose exactly: a pulse
  * deposits bin integrals of K (differences of its CDF F); a continuous source deposits
  * integrals of F (differences of G = int F); a Gaussian profile's emission time is
- * sampled from u1, u2 (Box-Muller), which is exact in expectation. h_ns <= 0 falls
- * back to the histogram (film_deposit). */
+ * sampled from u1, u2 (Box-Muller), which is exact in expectation. The box kernel is
+ * film_deposit_box over [t - h, t + h] (exact for every profile, Gaussian included).
+ * h_ns <= 0 falls back to the histogram (film_deposit). */
 #ifndef PTPB_FILM_TEMPORAL_H
 #define PTPB_FILM_TEMPORAL_H
 
