@@ -7,8 +7,9 @@
  *
  * The reference is a float32 (H, W, T, 3) .npy (e.g. a render's transient.npy), or is
  * rendered with the reference path tracer at --reference-spp samples per pixel and
- * saved as PREFIX_reference.npy for reuse. A method other than the scene's own gets a
- * fresh integrator block {type, iterations, max_bounces} (its own defaults otherwise);
+ * saved as PREFIX_reference/ for reuse. A method other than the scene's own (and the
+ * reference) gets a fresh integrator block {type, max_bounces, rr_depth} with the
+ * scene's bounce settings (its own defaults otherwise);
  * "transient_path_tracer" as a method renders 4 samples per pixel per iteration. */
 #include <math.h>
 #include <stdio.h>
@@ -69,6 +70,7 @@ struct converge_cli {
     int n_sets;
     int reference_spp, iterations, fit_from, threads, seed_set, help;
     char native[64]; /* the scene's own integrator */
+    int max_bounces, rr_depth; /* the scene's, kept by every method and the reference */
     long long seed;
 };
 
@@ -169,20 +171,22 @@ static void on_iteration(void *user, const ptpb_film *film, int iteration, doubl
     s->n++;
 }
 
-/* Overrides for one method: the user's, then the method's integrator block (and, for
- * the path tracer, its sample count). buf holds two strings of size/2 each. */
+/* Overrides for one method: its fresh integrator block (unless it is the scene's own),
+ * the user's --set lines, then its iteration count (for the path tracer: its sample
+ * count). buf holds two strings of size/2 each. */
 static int method_overrides(const struct converge_cli *c, const char *method, int native, const char **sets,
                             char *buf, size_t size)
 {
     int n = 0;
     char *a = buf, *b = buf + size / 2;
-    for (int i = 0; i < c->n_sets; i++)
-        sets[n++] = c->sets[i];
     int pt = strcmp(method, "transient_path_tracer") == 0;
-    if (!native) {
-        snprintf(a, size / 2, "integrator={\"type\": \"%s\"}", method);
+    if (!native) { /* first, so that the user's integrator.KEY=... apply to it */
+        snprintf(a, size / 2, "integrator={\"type\": \"%s\", \"max_bounces\": %d, \"rr_depth\": %d}", method,
+                 c->max_bounces, c->rr_depth);
         sets[n++] = a;
     }
+    for (int i = 0; i < c->n_sets; i++)
+        sets[n++] = c->sets[i];
     if (pt)
         snprintf(b, size / 2, "renderer.spp=%d", 4 * c->iterations);
     else
@@ -223,11 +227,12 @@ static int reference(const struct converge_cli *c, const char *prefix, float **r
         return 0;
     }
     const char *sets[MAX_SETS + 1];
-    char buf[64];
+    char buf[160];
     int n = 0;
     for (int i = 0; i < c->n_sets; i++)
         sets[n++] = c->sets[i];
-    snprintf(buf, sizeof buf, "integrator={\"type\": \"transient_path_tracer\"}");
+    snprintf(buf, sizeof buf, "integrator={\"type\": \"transient_path_tracer\", \"max_bounces\": %d, \"rr_depth\": %d}",
+             c->max_bounces, c->rr_depth);
     sets[n++] = buf;
     char spp[64];
     snprintf(spp, sizeof spp, "renderer.spp=%d", c->reference_spp);
@@ -423,6 +428,8 @@ int cmd_converge(int argc, char **argv)
     if ((rc = load(&c, c.sets, c.n_sets, NULL, &scene)) != 0)
         return rc;
     snprintf(c.native, sizeof c.native, "%s", ptpb_scene_integrator(scene));
+    c.max_bounces = ptpb_scene_max_bounces(scene);
+    c.rr_depth = ptpb_scene_rr_depth(scene);
     ptpb_scene_destroy(scene);
     if (!c.n_methods) {
         c.methods[0] = c.native;

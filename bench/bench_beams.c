@@ -56,7 +56,7 @@ int main(int argc, char **argv)
 {
     const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/cornell_fog_bench.json";
     FILE *csv = argc > 2 && argv[2][0] ? fopen(argv[2], "a") : NULL;
-    int paths = argc > 3 ? atoi(argv[3]) : 100000;
+    int paths = argc > 3 ? atoi(argv[3]) : 20000;
     ptpb_scene *s;
     if (ptpb_scene_load(path, NULL, 0, NULL, &s) != PTPB_OK) {
         fprintf(stderr, "bench_beams: %s\n", ptpb_error_message());
@@ -81,7 +81,7 @@ int main(int argc, char **argv)
         beam_bvh_build(&bvh, pt.beams.beams, beams, radius, threads);
         double build = render_now_seconds() - t0;
         long found;
-        int repeat = 4;
+        int repeat = 2;
         double q = query_all(s, &bvh, threads, repeat, &found);
         double queries = (double)s->camera.width * s->camera.height * repeat;
         printf("beams threads=%d paths=%d beams=%zu trace=%.3fs paths/s=%.0f beams/s=%.0f\n", threads, paths, beams,

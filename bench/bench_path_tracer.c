@@ -10,9 +10,9 @@
 
 int main(int argc, char **argv)
 {
-    const char *path = argc > 1 ? argv[1] : "bench/scenes/cornell_fog_bench.json";
+    const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/cornell_fog_bench.json";
     const char *csv = argc > 2 ? argv[2] : NULL;
-    const char *spp = argc > 3 ? argv[3] : "16";
+    const char *spp = argc > 3 ? argv[3] : "128";
     char set_spp[64];
     snprintf(set_spp, sizeof set_spp, "renderer.spp=%s", spp);
     const char *overrides[] = {set_spp};

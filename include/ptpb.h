@@ -49,8 +49,11 @@ void ptpb_scene_destroy(ptpb_scene *scene);
 /* Print a human-readable summary of the scene (objects, settings, film memory). */
 void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream);
 
-/* The name of the scene's integrator ("transient_path_tracer", ...). */
+/* The name of the scene's integrator ("transient_path_tracer", ...), and its
+ * integrator.max_bounces and integrator.rr_depth. */
 const char *ptpb_scene_integrator(const ptpb_scene *scene);
+int ptpb_scene_max_bounces(const ptpb_scene *scene);
+int ptpb_scene_rr_depth(const ptpb_scene *scene);
 
 /* Bytes the film of this scene needs (transient cube + steady image + counters). */
 size_t ptpb_scene_film_bytes(const ptpb_scene *scene);

@@ -317,3 +317,5 @@ void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream)
 }
 
 const char *ptpb_scene_integrator(const struct ptpb_scene *s) { return s->integrator.type; }
+int ptpb_scene_max_bounces(const struct ptpb_scene *s) { return s->integrator.max_bounces; }
+int ptpb_scene_rr_depth(const struct ptpb_scene *s) { return s->integrator.rr_depth; }
