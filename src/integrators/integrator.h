@@ -21,6 +21,16 @@ struct render_context {
     void *user;
 };
 
+/* The pixels of a w x h image in 8 x 8 tiles, rendered in parallel (dynamic schedule,
+ * one tile per thread at a time, so a pixel is only ever written by one thread) until
+ * all are done or render_should_stop; fn(user, x0, y0, x1, y1) renders one tile. Each
+ * finished tile adds its pixel count times work_per_pixel to *done and draws the
+ * progress bar (prog may be NULL). Returns 1 if stopped early. */
+struct progress;
+typedef void (*render_tile_fn)(void *user, int x0, int y0, int x1, int y1);
+int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
+                 struct progress *prog, double *done, double work_per_pixel);
+
 /* Integrators call this after each iteration (1-based) or pass. */
 void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration);
 

@@ -25,7 +25,6 @@
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
-#include <omp.h>
 
 #include "core/rng.h"
 #include "core/sampling.h"
@@ -357,37 +356,23 @@ static void render_tile(const struct tracer *base, int x0, int y0, int x1, int y
         }
 }
 
-#define TILE 8
-
 /* One pass: samples [s0, s1) of every pixel, tiles in parallel. Returns 1 if stopped. */
+struct pass {
+    const struct tracer *base;
+    int s0, s1;
+};
+
+static void pass_tile(void *user, int x0, int y0, int x1, int y1)
+{
+    const struct pass *p = user;
+    render_tile(p->base, x0, y0, x1, y1, p->s0, p->s1);
+}
+
 static int render_pass(const struct tracer *base, const struct render_context *ctx, int s0, int s1,
                        struct progress *prog, double *done)
 {
-    int w = base->s->camera.width, h = base->s->camera.height;
-    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
-    int stop = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
-    for (int i = 0; i < tiles; i++) {
-        int stop_now;
-#pragma omp atomic read
-        stop_now = stop;
-        if (stop_now)
-            continue;
-        if (render_should_stop(ctx)) {
-#pragma omp atomic write
-            stop = 1;
-            continue;
-        }
-        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
-        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
-        render_tile(base, x0, y0, x1, y1, s0, s1);
-        double add = (double)(x1 - x0) * (y1 - y0) * (s1 - s0);
-#pragma omp atomic
-        *done += add;
-        if (omp_get_thread_num() == 0)
-            progress_update(prog, *done);
-    }
-    return stop;
+    struct pass p = {base, s0, s1};
+    return render_tiles(ctx, base->s->camera.width, base->s->camera.height, pass_tile, &p, prog, done, s1 - s0);
 }
 
 /* Largest pass, in samples per pixel: a power of two >= 4, large enough that a pass

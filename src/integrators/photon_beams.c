@@ -47,7 +47,6 @@
  * camera part. The 2D kernel (visit_beam2d) integrates along the ray's chord through each
  * beam's cylinder instead (Eq. 10, 15-16). Not yet: final gathering. */
 #include <math.h>
-#include <omp.h>
 #include <string.h>
 
 #include "core/params.h"
@@ -330,32 +329,22 @@ static void render_tile(const struct cam *base, int x0, int y0, int x1, int y1, 
         }
 }
 
-#define TILE 8
-
 /* Camera samples k0 .. k1 of every pixel against the current beams. Returns 1 if stopped. */
+struct pass {
+    const struct cam *base;
+    int k0, k1;
+};
+
+static void pass_tile(void *user, int x0, int y0, int x1, int y1)
+{
+    const struct pass *p = user;
+    render_tile(p->base, x0, y0, x1, y1, p->k0, p->k1);
+}
+
 static int camera_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1)
 {
-    const struct ptpb_scene *s = base->s;
-    int w = s->camera.width, h = s->camera.height;
-    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
-    int stop = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
-    for (int i = 0; i < tiles; i++) {
-        int stop_now;
-#pragma omp atomic read
-        stop_now = stop;
-        if (stop_now)
-            continue;
-        if (render_should_stop(ctx)) {
-#pragma omp atomic write
-            stop = 1;
-            continue;
-        }
-        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
-        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
-        render_tile(base, x0, y0, x1, y1, k0, k1);
-    }
-    return stop;
+    struct pass p = {base, k0, k1};
+    return render_tiles(ctx, base->s->camera.width, base->s->camera.height, pass_tile, &p, NULL, NULL, 0);
 }
 
 /* ---------------------------------------------------------------- the progressive driver */

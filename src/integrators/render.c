@@ -110,6 +110,39 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     return PTPB_OK;
 }
 
+#define TILE 8
+
+int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
+                 struct progress *prog, double *done, double work_per_pixel)
+{
+    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
+    int stop = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
+    for (int i = 0; i < tiles; i++) {
+        int stop_now;
+#pragma omp atomic read
+        stop_now = stop;
+        if (stop_now)
+            continue;
+        if (render_should_stop(ctx)) {
+#pragma omp atomic write
+            stop = 1;
+            continue;
+        }
+        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
+        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
+        fn(user, x0, y0, x1, y1);
+        if (done) {
+            double add = (double)(x1 - x0) * (y1 - y0) * work_per_pixel;
+#pragma omp atomic
+            *done += add;
+        }
+        if (prog && done && omp_get_thread_num() == 0)
+            progress_update(prog, *done);
+    }
+    return stop;
+}
+
 void progress_begin(struct progress *p, double total, const char *unit, int enabled)
 {
     p->start_s = p->last_draw_s = render_now_seconds();
