@@ -161,6 +161,22 @@ int phys_compare(const char *what, const double *mean, const double *se, const d
     return fails;
 }
 
+/* A pulse contribution at t_ns delayed by an exponential of mean tau: bin [a, b) gets the
+ * exponential's integral over it. */
+static void deposit_delayed(struct ptpb_film *f, int px, int py, double t_ns, rgb w, double tau)
+{
+    float *bins = film_pixel_bins(f, px, py);
+    for (int j = 0; j < f->bins; j++) {
+        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
+        if (b <= t_ns)
+            continue;
+        double frac = exp(-(fmax(a, t_ns) - t_ns) / tau) - exp(-(b - t_ns) / tau);
+        bins[3 * j] += (float)(w.r * frac), bins[3 * j + 1] += (float)(w.g * frac), bins[3 * j + 2] += (float)(w.b * frac);
+    }
+    size_t pix = (size_t)py * f->width + px;
+    f->steady[3 * pix] += w.r, f->steady[3 * pix + 1] += w.g, f->steady[3 * pix + 2] += w.b;
+}
+
 void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
                                    double *out)
 {
@@ -186,7 +202,9 @@ void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, c
                         rgb w = rgb_scale(rgb_mul(rgb_mul(m->sigma_s, l->intensity), rgb_exp_neg(m->sigma_t, sr + r)),
                                           ph / D * dth / (sub * sub));
                         double opl = m->ior * (s->transient.unwarp ? r : sr + r);
-                        if (k)
+                        if (k && k->delay_ns > 0)
+                            deposit_delayed(f, px, py, units_opl_to_ns(opl) + l->profile.t0_ns, w, k->delay_ns);
+                        else if (k)
                             film_deposit_kernel(f, px, py, units_opl_to_ns(opl), w, &l->profile, k->kernel, k->h_ns,
                                                 0.5, 0.25);
                         else

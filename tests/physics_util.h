@@ -40,8 +40,9 @@ int phys_compare(const char *what, const double *mean, const double *se, const d
  * temporal kernel when k is given (a Gaussian profile then uses its mean emission time:
  * only pulse and continuous profiles are exact with a kernel). */
 struct phys_kernel {
-    int kernel;   /* enum temporal_kernel */
+    int kernel;   /* enum temporal_kernel; -1: no kernel, histogram with ... */
     double h_ns;
+    double delay_ns; /* > 0: each contribution delayed by an exponential of this mean */
 };
 struct ptpb_scene;
 void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,

@@ -75,7 +75,7 @@ static void expected(const struct ptpb_scene *s, int iterations, int kernel, int
     struct progressive sched;
     progressive_init(&sched, 0.0, 1.5, 0.8, 0.0, 1.0);
     for (int i = 0; i < iterations; i++) {
-        struct phys_kernel k = {kernel, sched.T};
+        struct phys_kernel k = {kernel, sched.T, 0.0};
         phys_single_scatter_reference(s, sub, n, &k, one);
         for (size_t c = 0; c < cells; c++)
             out[c] += one[c] / iterations;

@@ -9,7 +9,8 @@
  * rr_depth events. max_bounces counts scattering events (surface or medium; null
  * boundaries do not count), so 1 = single scattering.
  *
- * Time: each path carries its optical path length (metres, sum of eta * length); a
+ * Time: each path carries its optical path length (metres, sum of eta * length, plus the
+ * medium's sampled re-emission delay at each medium scattering vertex, in metres); a
  * contribution arrives at t = opl / c (ns) after emission and is deposited into the bin
  * of its time (histogram, no kernel); the light's emission profile is applied exactly by
  * the film. With unwarp, the camera subpath's time up to the first non-specular vertex
@@ -200,6 +201,7 @@ static void equiangular_medium(const struct tracer *t, struct path *p, const str
     double opl = p->opl + p->reg.eta * tx;
     struct path q = *p;
     mark_first(&q, opl);
+    opl += units_ns_to_opl(medium_sample_delay_ns(m, t->r)); /* re-emission delay at x */
     connect_medium(t, &q, m, x, beta, opl, li, pmf, &ls, w);
 }
 
@@ -251,6 +253,7 @@ static int medium_segment(const struct tracer *t, struct path *p, double tmax)
     p->events++;
     double opl_x = p->opl + p->reg.eta * ms.t;
     mark_first(p, opl_x);
+    opl_x += units_ns_to_opl(medium_sample_delay_ns(m, t->r)); /* re-emission delay at x */
     vec3 seg_o = p->o;
     struct path at = *p;
     at.opl = opl_x;
