@@ -21,6 +21,7 @@
 #include "check.h"
 #include "core/units.h"
 #include "film/film.h"
+#include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "lights/light.h"
 #include "media/medium.h"
@@ -257,43 +258,11 @@ static void test_timeout(void)
  * s = delta + D tan(theta), the integrand sigma_s f_p I exp(-sigma_t (s + r)) / D in theta,
  * midpoint rule, sub x sub rays per pixel, each sample deposited with the film's rules
  * (spread over [t - T, t + T] when T > 0). */
+/* The closed form (physics_util.c), with the temporal box of half-width T when T > 0. */
 static void reference(const struct ptpb_scene *s, int sub, int n, double T, double *out)
 {
-    const struct medium *m = &s->media[0];
-    const struct light *l = &s->lights[0];
-    const struct camera *cam = &s->camera;
-    struct ptpb_film *f;
-    film_create(cam->width, cam->height, &s->transient, &f);
-    for (int py = 0; py < cam->height; py++)
-        for (int px = 0; px < cam->width; px++) {
-            for (int a = 0; a < sub; a++)
-                for (int b = 0; b < sub; b++) {
-                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
-                    vec3 oc = v3_sub(l->position, cam->position);
-                    double delta = v3_dot(oc, d), D = v3_length(v3_sub(oc, v3_scale(d, delta)));
-                    double th0 = atan2(-delta, D), dth = (0.5 * PTPB_PI - th0) / n;
-                    for (int i = 0; i < n; i++) {
-                        double th = th0 + (i + 0.5) * dth, sr = delta + D * tan(th);
-                        vec3 x = v3_madd(cam->position, d, sr), tl = v3_sub(l->position, x);
-                        double r = v3_length(tl);
-                        double ph = phase_eval(&m->phase, v3_dot(d, v3_scale(tl, 1.0 / r)));
-                        rgb w = rgb_scale(rgb_mul(rgb_mul(m->sigma_s, l->intensity), rgb_exp_neg(m->sigma_t, sr + r)),
-                                          ph / D * dth / (sub * sub));
-                        double opl = m->ior * (s->transient.unwarp ? r : sr + r);
-                        double t = units_opl_to_ns(opl);
-                        if (T > 0)
-                            film_deposit_box(f, px, py, t - T, t + T, w, &l->profile);
-                        else
-                            film_deposit(f, px, py, t, w, &l->profile);
-                    }
-                }
-            f->samples[py * cam->width + px] = 1;
-        }
-    film_finish(f);
-    size_t cells = (size_t)cam->width * cam->height * f->bins * 3;
-    for (size_t i = 0; i < cells; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
+    struct phys_kernel k = {TEMPORAL_BOX, T, 0.0};
+    phys_single_scatter_reference(s, sub, n, T > 0 ? &k : NULL, out);
 }
 
 /* Sums over pixels per (bin, channel) and over bins per (pixel, channel). */
