@@ -53,17 +53,24 @@ struct config {
     int kernel2d;
 };
 
-/* Set to render with "photon_beams" (non-progressive, Marco et al. 2017) instead. */
+/* Set to render with "photon_beams" (non-progressive, Marco et al. 2017) instead, and
+ * the temporal kernel of the cases with a time bandwidth. */
 static int use_classic;
+static enum temporal_kernel case_kernel = TEMPORAL_BOX;
 
 static ptpb_scene *load(const struct config *c)
 {
-    static const char *classic[] = {"integrator.type=\"photon_beams\""};
+    const char *sets[2];
+    int n = 0;
+    if (use_classic)
+        sets[n++] = "integrator.type=\"photon_beams\"";
+    if (case_kernel == TEMPORAL_EPANECHNIKOV)
+        sets[n++] = "integrator.temporal_kernel=\"epanechnikov\"";
     char json[4096];
     snprintf(json, sizeof json, scene_fmt, c->eta, c->iterations, c->photons, c->spp, c->radius,
              c->long_beams ? "true" : "false", c->time_bandwidth, c->time_bandwidth > 0 ? "false" : "true",
              c->kernel2d ? "2d" : "1d", c->threads, c->unwarp ? "true" : "false");
-    return phys_load(json, classic, use_classic);
+    return phys_load(json, sets, n);
 }
 
 /* ---------------------------------------------------------------- schedule */
@@ -261,7 +268,7 @@ static void test_timeout(void)
 /* The closed form (physics_util.c), with the temporal box of half-width T when T > 0. */
 static void reference(const struct ptpb_scene *s, int sub, int n, double T, double *out)
 {
-    struct phys_kernel k = {TEMPORAL_BOX, T, 0.0};
+    struct phys_kernel k = {case_kernel, T, 0.0};
     phys_single_scatter_reference(s, sub, n, T > 0 ? &k : NULL, out);
 }
 
@@ -674,6 +681,9 @@ int main(void)
     c.unwarp = 0;
     c.time_bandwidth = 0.6;
     run_case("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    case_kernel = TEMPORAL_EPANECHNIKOV;
+    run_case("pulse eta 1.33, temporal Epanechnikov T = 0.6 ns (fixed R, T)", c, runs);
+    case_kernel = TEMPORAL_BOX;
     c.time_bandwidth = 0;
     c.kernel2d = 1;
     run_case("pulse eta 1.33, 2D kernel, short beams", c, runs);

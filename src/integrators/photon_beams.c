@@ -14,6 +14,7 @@
  *                                              (K_T = 1/(2T) on [t - T, t + T]); 0 = histogram
  *   beta_t                 [0, 1)      1/2 with a temporal kernel, else 0
  *                                              the shrinking share of T; R gets 1 - beta_t
+ *   temporal_kernel        string      "box"   K_T: "box" or "epanechnikov" (with time_bandwidth)
  *   progressive            bool        true    shrink R (and T) after every iteration
  *   long_beams             bool        false   beams to the next surface (else to the next
  *                                              sampled scattering vertex)
@@ -56,6 +57,7 @@
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
 #include "photons/beam_bvh.h"
+#include "film/temporal.h"
 #include "photons/photon_tracer.h"
 #include "photons/progressive.h"
 #include "photons/surface_photons.h"
@@ -66,11 +68,12 @@ struct pb_settings {
     double radius, surface_radius, alpha, time_bandwidth, beta_t;
     int progressive, long_beams, surface_photons;
     int kernel2d;   /* 0: beam x beam 1D, 1: beam x beam 2D */
+    enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
 };
 
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
-                                   "long_beams", "surface_photons", "surface_radius", NULL};
+                                   "long_beams", "surface_photons", "surface_radius", "temporal_kernel", NULL};
 
 /* classic: the non-progressive transient photon beams of Marco et al. 2017 ("photon_beams"):
  * the same keys, with the 2D kernel and a fixed radius by default. */
@@ -94,6 +97,11 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, int classic, struc
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
+    const char *tk;
+    if ((st = params_string(&p, "temporal_kernel", "box", &tk)) != PTPB_OK)
+        return st;
+    if (!temporal_kernel_parse(tk, &o->tkernel))
+        return params_error(&p, "temporal_kernel", "expected \"box\" or \"epanechnikov\", got \"%s\"", tk);
     o->kernel2d = strcmp(kernel, "2d") == 0;
     if (!o->kernel2d && strcmp(kernel, "1d") != 0)
         return params_error(&p, "kernel", "expected \"1d\" or \"2d\" (beam x beam), got \"%s\"", kernel);
@@ -119,7 +127,8 @@ struct cam {
     const struct photon_grid *grid; /* surface photons (NULL: none) */
     double R;        /* kernel radius, metres */
     double R_s;      /* surface photon radius, metres */
-    double T;        /* temporal box half-width, ns (0: histogram) */
+    double T;        /* temporal kernel half-width, ns (0: histogram) */
+    enum temporal_kernel tkernel;
     int kernel2d, long_beams, unwarp, max_bounces, rr_depth;
     int px, py;
     rng *r;
@@ -146,8 +155,9 @@ static void deposit(const struct cam *c, double opl, rgb v, int light)
 static void deposit_kernel(const struct cam *c, double opl, rgb v, int light)
 {
     if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
-        double t = units_opl_to_ns(opl);
-        film_deposit_box(c->film, c->px, c->py, t - c->T, t + c->T, v, &c->s->lights[light].profile);
+        double u1 = rng_uniform(c->r), u2 = rng_uniform(c->r);
+        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile, c->tkernel,
+                            c->T, u1, u2);
         return;
     }
     deposit(c, opl, v, light);
@@ -373,8 +383,8 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
     struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
-                       set.time_bandwidth, set.kernel2d, set.long_beams, film->unwarp, s->integrator.max_bounces,
-                       s->integrator.rr_depth, 0, 0, NULL};
+                       set.time_bandwidth, set.tkernel, set.kernel2d, set.long_beams, film->unwarp,
+                       s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set.iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;
