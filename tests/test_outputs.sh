@@ -41,6 +41,7 @@ assert np.isfinite(a).all()
 assert a.sum() > 0
 assert abs(m["in_window_fraction"] - 1.0) < 1e-5, m["in_window_fraction"]
 assert abs(m["time"]["bin_width_ns"] - 2.0) < 1e-12
+assert m["method_settings"].startswith("transient_path_tracer: spp 8"), m.get("method_settings")
 PY
 else
   bad "/usr/bin/python3 with numpy is missing (tools/deps.sh installs python3-numpy)"

@@ -40,6 +40,7 @@ struct ptpb_film {
     uint64_t seed;
     int threads;
     double in_window_fraction; /* sum of bins / steady, over the whole image */
+    char method_settings[512]; /* the integrator's effective (derived) settings, for meta.json */
 };
 
 size_t film_bytes(int width, int height, int bins);

@@ -328,6 +328,8 @@ static void meta_stats(cJSON *m, const struct ptpb_film *f)
     add_u64(m, "seed", f->seed);
     cJSON_AddNumberToObject(m, "threads", f->threads);
     cJSON_AddBoolToObject(m, "interrupted", f->interrupted);
+    if (f->method_settings[0])
+        cJSON_AddStringToObject(m, "method_settings", f->method_settings);
     cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);
 }
 

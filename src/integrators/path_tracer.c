@@ -26,6 +26,7 @@
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
+#include <stdio.h>
 
 #include "core/rng.h"
 #include "core/sampling.h"
@@ -394,6 +395,9 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           0, TEMPORAL_BOX, 0.0};
     int spp = s->renderer.spp, pass = pass_size(s->camera.width * s->camera.height), stop = 0;
+    snprintf(film->method_settings, sizeof film->method_settings,
+             "transient_path_tracer: spp %d, max_bounces %d, rr_depth %d, histogram time bins", spp,
+             s->integrator.max_bounces, s->integrator.rr_depth);
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
@@ -473,6 +477,10 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
                           1, o.kernel, o.time_bandwidth_ns};
     struct progressive sched;
     progressive_init(&sched, 0.0, o.time_bandwidth_ns, o.alpha, 0.0, o.progressive ? 1.0 : 0.0);
+    snprintf(film->method_settings, sizeof film->method_settings,
+             "ptpt: iterations %d x %d spp, kernel %s, T_1 %.6g ns, alpha %.4g, beta_T %g, max_bounces %d",
+             o.iterations, o.spp_per_iteration, temporal_kernel_name(o.kernel), o.time_bandwidth_ns, o.alpha,
+             o.progressive ? 1.0 : 0.0, s->integrator.max_bounces);
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
                    ctx->progress);

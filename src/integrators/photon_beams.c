@@ -48,6 +48,7 @@
  * camera part. The 2D kernel (visit_beam2d) integrates along the ray's chord through each
  * beam's cylinder instead (Eq. 10, 15-16). Not yet: final gathering. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "core/params.h"
@@ -380,6 +381,13 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
     double beta_r = (1.0 - beta_t) / (set.kernel2d ? 2.0 : 1.0);
     progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, beta_r, beta_t);
+    snprintf(film->method_settings, sizeof film->method_settings,
+             "%s: iterations %d, light paths %d, spp %d per iteration, kernel %s, %s beams, R_1 %.6g m, "
+             "surface R_1 %.6g m, T_1 %.6g ns (%s), alpha %.4g, beta_R %.4g, beta_T %.4g, progressive %d",
+             classic ? "photon_beams" : "progressive_photon_beams", set.iterations, set.photons, set.spp,
+             set.kernel2d ? "2d" : "1d", set.long_beams ? "long" : "short", set.radius, set.surface_radius,
+             set.time_bandwidth, set.time_bandwidth > 0 ? temporal_kernel_name(set.tkernel) : "histogram", set.alpha,
+             beta_r, beta_t, set.progressive);
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
     struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
