@@ -48,4 +48,9 @@ struct ptpb_scene;
 void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
                                    double *out);
 
+/* Closed form for the scene's first shape, a lambert plane y = 0, lit by its first (point)
+ * light in vacuum, single bounce: rho/pi I cos / d^2 at t = (|x - camera| + |x - light|) / c
+ * (unwarped: |x - light| / c), over sub x sub rays per pixel, histogram deposits. */
+void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out);
+
 #endif

@@ -187,6 +187,41 @@ static void test_free_flight(void)
     }
 }
 
+/* Hero-channel free flight (the path tracer's): with the hero channel uniform, the
+ * estimate f / avg(pdf) is the balance-heuristic combination of the three channels'
+ * samplers, so it has the same expectations as above; the pdf it reports for the hero
+ * channel is that channel's own density. */
+static void test_free_flight_hero(void)
+{
+    struct medium m = {0};
+    m.sigma_s = rgb_make(0.3, 1.5, 6.0);
+    m.sigma_a = rgb_make(0.1, 0.0, 0.5);
+    m.sigma_t = rgb_add(m.sigma_s, m.sigma_a);
+    double dist = 0.8;
+    rng r = rng_make(11, 12, 13);
+    int n = 600000;
+    double pass[3] = {0}, scat[3] = {0}, pass2[3] = {0}, scat2[3] = {0};
+    for (int i = 0; i < n; i++) {
+        int hero = (int)(rng_uniform(&r) * 3.0);
+        struct medium_sample_spectral s;
+        medium_sample_distance_hero(&m, dist, hero > 2 ? 2 : hero, rng_uniform(&r), &s);
+        double avg = rgb_avg(s.pdf);
+        for (int c = 0; c < 3; c++) {
+            double w = avg > 0 ? rgb_channel(s.f, c) / avg : 0;
+            double *acc = s.scattered ? scat : pass, *acc2 = s.scattered ? scat2 : pass2;
+            acc[c] += w;
+            acc2[c] += w * w;
+        }
+    }
+    for (int c = 0; c < 3; c++) {
+        double st = rgb_channel(m.sigma_t, c), ss = rgb_channel(m.sigma_s, c), tr = exp(-st * dist);
+        double mp = pass[c] / n, ms = scat[c] / n;
+        double sp = sqrt((pass2[c] / n - mp * mp) / n), sss = sqrt((scat2[c] / n - ms * ms) / n);
+        CHECK_NEAR(mp, tr, 5 * sp + 1e-12);
+        CHECK_NEAR(ms, ss / st * (1 - tr), 5 * sss + 1e-12);
+    }
+}
+
 int main(void)
 {
     test_phase_normalised();
@@ -196,5 +231,6 @@ int main(void)
     test_lambert();
     test_equiangular();
     test_free_flight();
+    test_free_flight_hero();
     return check_summary("test_sampling");
 }

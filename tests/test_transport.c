@@ -30,35 +30,6 @@ static const char *plane_fmt =
     " \"renderer\": {\"spp\": 16},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 16, \"bins\": 56, \"unwarp\": %s}}";
 
-static void plane_reference(const struct ptpb_scene *s, int sub, double *out)
-{
-    const struct camera *cam = &s->camera;
-    const struct light *l = &s->lights[0];
-    rgb albedo = s->bsdfs[s->shapes[0].bsdf].albedo;
-    struct ptpb_film *f;
-    film_create(cam->width, cam->height, &s->transient, &f);
-    for (int py = 0; py < cam->height; py++)
-        for (int px = 0; px < cam->width; px++) {
-            for (int a = 0; a < sub; a++)
-                for (int b = 0; b < sub; b++) {
-                    vec3 d = camera_ray_dir(cam, px, py, (a + 0.5) / sub, (b + 0.5) / sub);
-                    if (d.y >= 0)
-                        continue;
-                    double t = -cam->position.y / d.y;
-                    vec3 x = v3_madd(cam->position, d, t), tl = v3_sub(l->position, x);
-                    double r = v3_length(tl), cosl = tl.y / r;
-                    rgb v = rgb_scale(rgb_mul(albedo, l->intensity), PTPB_INV_PI * cosl / (r * r) / (sub * sub));
-                    double opl = s->transient.unwarp ? r : t + r;
-                    film_deposit(f, px, py, units_opl_to_ns(opl), v, &l->profile);
-                }
-            f->samples[py * cam->width + px] = 1;
-        }
-    film_finish(f);
-    size_t n = (size_t)cam->width * cam->height * f->bins * 3;
-    for (size_t i = 0; i < n; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
-}
 
 static void test_plane(const char *unwarp)
 {
@@ -71,8 +42,8 @@ static void test_plane(const char *unwarp)
     phys_render_stats(s, runs, 77, &st);
     size_t n = (size_t)st.w * st.h * st.bins * 3;
     double *r1 = malloc(n * 8), *r2 = malloc(n * 8), *q = malloc(n * 8);
-    plane_reference(s, 24, r1);
-    plane_reference(s, 48, r2);
+    phys_plane_reference(s, 24, r1);
+    phys_plane_reference(s, 48, r2);
     for (size_t i = 0; i < n; i++)
         q[i] = 2 * fabs(r2[i] - r1[i]);
     /* per pixel over time, per bin over pixels, and the mean arrival time per pixel */
