@@ -43,7 +43,7 @@ static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, 
         int hit = geometry_intersect(s->geometry, c->position, d, 0.0, INFINITY, &h);
         vec3 o = hit ? v3_madd(h.p, d, 1e-5) : c->position;
         int hit2 = geometry_intersect(s->geometry, o, d, 0.0, INFINITY, &h);
-        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, 0};
+        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, BEAM_QUERY_1D};
         struct counter k = {0};
         beam_bvh_query(bvh, &q, visit, &k);
         total += k.found;
@@ -64,7 +64,7 @@ int main(int argc, char **argv)
     }
     double radius = 0.01 * bbox_diagonal(s->bounds);
     for (int threads = 1; threads <= 2; threads++) {
-        struct photon_settings set = {paths, 8, 5, 0, 0, 1, INFINITY};
+        struct photon_settings set = {paths, 8, 5, 0, 0, 1, INFINITY, 0};
         struct photon_tracer pt;
         if (photon_tracer_init(&pt, s, &set) != PTPB_OK)
             return 1;

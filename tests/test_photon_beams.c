@@ -12,6 +12,11 @@
  *   bias grows as R^2; it is measured from renders at 4 R (bias(R) = bias(4R) / 16) and
  *   reported. Bins that only a handful of beams reach in every run (the far tail of the
  *   unwarped profile) get an absolute floor of 1e-4 of the brightest bin.
+ * - the same for photon_points (point x beam 2D over photon points, histogram and
+ *   temporal kernels) and the 2D kernel's exponential and uniform time footprints, with
+ *   and without a temporal kernel;
+ * - the 2D chord's exponential sampling against the closed form of its time footprint;
+ * - BVH queries (1D beams and points) against brute force.
  * PTPB_QUICK=1: fewer runs and iterations, tolerances from the same statistics. */
 #include <math.h>
 #include <stdio.h>
@@ -19,6 +24,8 @@
 #include <string.h>
 
 #include "check.h"
+#include "core/rng.h"
+#include "core/sampling.h"
 #include "core/units.h"
 #include "film/film.h"
 #include "film/temporal.h"
@@ -26,6 +33,7 @@
 #include "lights/light.h"
 #include "media/medium.h"
 #include "photons/beam_bvh.h"
+#include "photons/chord.h"
 #include "photons/photon_tracer.h"
 #include "photons/progressive.h"
 #include "physics_util.h"
@@ -38,9 +46,7 @@ static const char *scene_fmt =
     "   \"emission_profile\": {\"type\": \"pulse\"}}],"
     " \"camera\": {\"type\": \"pinhole\", \"resolution\": [4, 3], \"fov\": 20, \"medium\": \"m\","
     "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
-    " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": %d,"
-    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": %d, \"radius\": %g, \"long_beams\": %s,"
-    "   \"time_bandwidth\": %g, \"progressive\": %s, \"kernel\": \"%s\"},"
+    " \"integrator\": %s,"
     " \"renderer\": {\"seed\": 1, \"threads\": %d},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 30, \"bins\": 56, \"unwarp\": %s}}";
 
@@ -53,24 +59,42 @@ struct config {
     int kernel2d;
 };
 
-/* Set to render with "photon_beams" (non-progressive, Marco et al. 2017) instead, and
- * the temporal kernel of the cases with a time bandwidth. */
-static int use_classic;
+/* The method of the cases: progressive_photon_beams, "photon_beams" (non-progressive,
+ * Marco et al. 2017) or "photon_points"; the temporal kernel of the cases with a time
+ * bandwidth; the 2D kernel's time footprint. */
+enum { METHOD_BEAMS, METHOD_CLASSIC, METHOD_POINTS };
+static int case_method = METHOD_BEAMS;
 static enum temporal_kernel case_kernel = TEMPORAL_BOX;
+static const char *case_footprint = "exponential";
+
+/* The scene's JSON for a configuration. A time bandwidth fixes R and T (no shrinking). */
+static void scene_json(const struct config *c, char *json, size_t size)
+{
+    char integ[1024];
+    const char *tk = case_kernel == TEMPORAL_EPANECHNIKOV ? "epanechnikov" : "box";
+    const char *progressive = c->time_bandwidth > 0 ? "false" : "true";
+    if (case_method == METHOD_POINTS)
+        snprintf(integ, sizeof integ,
+                 "{\"type\": \"photon_points\", \"max_bounces\": 1, \"iterations\": %d, \"photons_per_iteration\": %d,"
+                 " \"spp_per_iteration\": %d, \"radius\": %g, \"time_bandwidth\": %g, \"progressive\": %s,"
+                 " \"temporal_kernel\": \"%s\"}",
+                 c->iterations, c->photons, c->spp, c->radius, c->time_bandwidth, progressive, tk);
+    else
+        snprintf(integ, sizeof integ,
+                 "{\"type\": \"%s\", \"max_bounces\": 1, \"iterations\": %d, \"photons_per_iteration\": %d,"
+                 " \"spp_per_iteration\": %d, \"radius\": %g, \"long_beams\": %s, \"time_bandwidth\": %g,"
+                 " \"progressive\": %s, \"kernel\": \"%s\", \"temporal_kernel\": \"%s\", \"footprint\": \"%s\"}",
+                 case_method == METHOD_CLASSIC ? "photon_beams" : "progressive_photon_beams", c->iterations, c->photons,
+                 c->spp, c->radius, c->long_beams ? "true" : "false", c->time_bandwidth, progressive,
+                 c->kernel2d ? "2d" : "1d", tk, case_footprint);
+    snprintf(json, size, scene_fmt, c->eta, integ, c->threads, c->unwarp ? "true" : "false");
+}
 
 static ptpb_scene *load(const struct config *c)
 {
-    const char *sets[2];
-    int n = 0;
-    if (use_classic)
-        sets[n++] = "integrator.type=\"photon_beams\"";
-    if (case_kernel == TEMPORAL_EPANECHNIKOV)
-        sets[n++] = "integrator.temporal_kernel=\"epanechnikov\"";
     char json[4096];
-    snprintf(json, sizeof json, scene_fmt, c->eta, c->iterations, c->photons, c->spp, c->radius,
-             c->long_beams ? "true" : "false", c->time_bandwidth, c->time_bandwidth > 0 ? "false" : "true",
-             c->kernel2d ? "2d" : "1d", c->threads, c->unwarp ? "true" : "false");
-    return phys_load(json, sets, n);
+    scene_json(c, json, sizeof json);
+    return phys_load(json, NULL, 0);
 }
 
 /* ---------------------------------------------------------------- schedule */
@@ -137,13 +161,126 @@ static void test_film_box(void)
     CHECK(worst < 1e-4);
 }
 
+/* ---------------------------------------------------------------- 2D time footprint */
+
+/* The 2D kernel's chord (photons/chord.h): one exponential sample x per chord, weighted
+ * f(x) / pdf(x), estimates the chord's integral and, binned by x (time is linear in x),
+ * its exact time footprint: each of 10 equal parts of the chord gets its closed-form
+ * share within 5 standard errors of N samples. The paper's uniform footprint (each part
+ * gets a tenth) misses the closed form by many standard errors at these coefficients,
+ * which is the temporal bias the exponential footprint removes. */
+static void test_footprint(void)
+{
+    const rgb sigma = rgb_make(2.0, 3.0, 5.0);
+    const double cs = 0.5, sb_a = 0.1, a = 0.2, len = 0.3;
+    const int N = 200000, P = 10;
+    double sum[3] = {0}, sum2[3] = {0}, part[10][3] = {{0}}, part2[10][3] = {{0}};
+    rng r = rng_make(11, 0, 0);
+    for (int i = 0; i < N; i++) {
+        double pdf, x = chord_sample(sigma, cs, len, rng_uniform(&r), &pdf);
+        CHECK(x >= 0 && x <= len && pdf > 0);
+        int j = (int)(x / len * P);
+        j = j < P ? j : P - 1;
+        for (int k = 0; k < 3; k++) {
+            double v = exp(-rgb_channel(sigma, k) * (sb_a + a + (1 + cs) * x)) / pdf;
+            sum[k] += v, sum2[k] += v * v;
+            part[j][k] += v, part2[j][k] += v * v;
+        }
+    }
+    rgb total = chord_integral(sigma, cs, sb_a, a, len);
+    double worst_z = 0, worst_uniform_z = 0;
+    for (int k = 0; k < 3; k++) {
+        double m = sum[k] / N, se = sqrt((sum2[k] / N - m * m) / N);
+        CHECK(fabs(m - rgb_channel(total, k)) < 5 * se + 1e-12);
+        for (int j = 0; j < P; j++) {
+            double pm = part[j][k] / N, pse = sqrt((part2[j][k] / N - pm * pm) / N);
+            /* closed form over [x0, x1] */
+            double sg = rgb_channel(sigma, k), x0 = len * j / P, x1 = len * (j + 1) / P;
+            double ref = exp(-sg * (sb_a + a)) * (exp(-sg * (1 + cs) * x0) - exp(-sg * (1 + cs) * x1)) / (sg * (1 + cs));
+            worst_z = fmax(worst_z, fabs(pm - ref) / pse);
+            worst_uniform_z = fmax(worst_uniform_z, fabs(rgb_channel(total, k) / P - ref) / pse);
+        }
+    }
+    printf("2D footprint: exponential sampling, worst part %.2f standard errors from the closed form; the uniform "
+           "footprint misses it by up to %.0f standard errors\n", worst_z, worst_uniform_z);
+    CHECK(worst_z < 5.0);
+    CHECK(worst_uniform_z > 20.0);
+}
+
+/* ---------------------------------------------------------------- BVH queries */
+
+/* The BVH reports exactly the beams (1D: closest approach within R inside both segments;
+ * points: within R of the ray segment) that a brute-force loop over all of them finds,
+ * each once, for random beams, points and rays. */
+struct bvh_count {
+    int *hits;
+    const struct beam *base;
+};
+
+static void count_hit(void *ctx, const struct beam_hit *h)
+{
+    struct bvh_count *k = ctx;
+    k->hits[h->b - k->base]++;
+}
+
+static void test_bvh_brute_force(void)
+{
+    enum { NB = 3000, NR = 300 };
+    static struct beam beams[NB];
+    static int hits[NB];
+    rng r = rng_make(3, 1, 2);
+    const double R = 0.04;
+    int mismatches = 0, found[2] = {0, 0};
+    for (int kind = 0; kind < 2; kind++) {
+        for (int i = 0; i < NB; i++) {
+            vec3 o = v3(rng_uniform(&r), rng_uniform(&r), rng_uniform(&r));
+            vec3 d = sample_uniform_sphere(rng_uniform(&r), rng_uniform(&r));
+            beams[i] = (struct beam){o, d, kind ? 0.0 : 0.3 * rng_uniform(&r), rgb_gray(1), 0, 1, 0, 0, 0};
+        }
+        struct beam_bvh bvh;
+        beam_bvh_init(&bvh);
+        CHECK(beam_bvh_build(&bvh, beams, NB, R, 2) == PTPB_OK);
+        for (int j = 0; j < NR; j++) {
+            vec3 o = v3(-0.2 + 1.4 * rng_uniform(&r), -0.2 + 1.4 * rng_uniform(&r), -0.2);
+            vec3 d = v3_normalize(v3(rng_uniform(&r) - 0.5, rng_uniform(&r) - 0.5, 1.0));
+            double s_max = 0.5 + rng_uniform(&r);
+            struct beam_query q = {o, d, s_max, 0, 10, kind ? BEAM_QUERY_POINT : BEAM_QUERY_1D};
+            memset(hits, 0, sizeof hits);
+            struct bvh_count k = {hits, beams};
+            beam_bvh_query(&bvh, &q, count_hit, &k);
+            for (int i = 0; i < NB; i++) {
+                const struct beam *b = &beams[i];
+                vec3 dd = v3_sub(b->o, o);
+                int expect;
+                if (kind) {
+                    double s_r = v3_dot(dd, d);
+                    expect = s_r >= 0 && s_r < s_max && v3_length2(v3_sub(dd, v3_scale(d, s_r))) <= R * R;
+                } else {
+                    vec3 c = v3_cross(d, b->d);
+                    double sin2 = v3_length2(c), cw = v3_dot(d, b->d), dw = v3_dot(dd, d), db = v3_dot(dd, b->d);
+                    double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2;
+                    expect = s_r >= 0 && s_r < s_max && s_b >= 0 && s_b < b->length &&
+                             fabs(v3_dot(dd, c)) / sqrt(sin2) <= R;
+                }
+                found[kind] += expect;
+                mismatches += hits[i] != expect;
+            }
+        }
+        beam_bvh_fini(&bvh);
+    }
+    printf("BVH vs brute force: %d beam and %d point hits over %d rays, %d mismatches\n", found[0], found[1], NR,
+           mismatches);
+    CHECK(mismatches == 0);
+    CHECK(found[0] > 100 && found[1] > 100);
+}
+
 /* ---------------------------------------------------------------- memory */
 
 static void test_memory(void)
 {
     struct config c = {1.0, 1, 2000, 1, 0.02, 0, 2, 0, 0, 0};
     ptpb_scene *s = load(&c);
-    struct photon_settings ps = {2000, 1, 5, 0, 0, 7, 30.0};
+    struct photon_settings ps = {2000, 1, 5, 0, 0, 7, 30.0, 0};
     struct photon_tracer pt;
     CHECK(photon_tracer_init(&pt, s, &ps) == PTPB_OK);
     struct beam_bvh bvh;
@@ -214,16 +351,16 @@ static void test_bad_settings(void)
 {
     const char *bad[][2] = {{"integrator.kernel=\"3d\"", "integrator.kernel"}, {"integrator.radius=-1", "radius"},
                             {"integrator.alpha=1.5", "alpha"}, {"integrator.beta_t=1", "beta_t"},
-                            {"integrator.iterations=0", "iterations"}};
+                            {"integrator.iterations=0", "iterations"},
+                            {"integrator.footprint=\"gaussian\"", "integrator.footprint"}};
     struct config c = {1.0, 1, 100, 1, 0.02, 0, 1, 0, 0, 0};
     char json[4096], path[] = "/tmp/ptpb_badpb_XXXXXX.json";
-    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true",
-             "1d", 1, "false");
+    scene_json(&c, json, sizeof json);
     int fd = mkstemps(path, 5);
     FILE *fp = fdopen(fd, "w");
     fputs(json, fp);
     fclose(fp);
-    for (int k = 0; k < 5; k++) {
+    for (int k = 0; k < 6; k++) {
         ptpb_scene *s = NULL;
         ptpb_error_clear();
         ptpb_status st = ptpb_scene_load(path, &bad[k][0], 1, NULL, &s);
@@ -241,8 +378,7 @@ static void test_timeout(void)
 {
     struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0, 0};
     char json[4096];
-    snprintf(json, sizeof json, scene_fmt, c.eta, c.iterations, c.photons, c.spp, c.radius, "false", 0.0, "true",
-             "1d", 0, "false");
+    scene_json(&c, json, sizeof json);
     const char *ov[] = {"renderer.timeout=0.5"};
     ptpb_scene *s = phys_load(json, ov, 1);
     ptpb_render_options o;
@@ -314,8 +450,12 @@ static double total(const double *v, int n)
     return t;
 }
 
-static void run_case(const char *name, struct config c, int runs)
+/* order: how the kernel bias scales with R: 2 (smooth fields: bias(R) = bias(4R) / 16)
+ * or 1 (bias(4R) / 4: a kernel that blurs a discontinuity in time, see the photon points
+ * cases). */
+static void run_case_order(const char *name, struct config c, int runs, int order)
 {
+    const double shrink = order == 1 ? 4.0 : 16.0;
     ptpb_scene *s = load(&c);
     struct phys_stats st, st4;
     double t0 = render_now_seconds();
@@ -345,12 +485,12 @@ static void run_case(const char *name, struct config c, int runs)
     /* kernel bias at R = (bias at 4R) / 16, kept positive; add it to the quadrature error */
     double bias4 = 0, bias4_se2 = 0;
     for (int i = 0; i < m.nb; i++) {
-        q.bin[i] += fabs(m4.bin[i] - r.bin[i]) / 16.0 + 2.0 * se4.bin[i] / 16.0;
+        q.bin[i] += fabs(m4.bin[i] - r.bin[i]) / shrink + 2.0 * se4.bin[i] / shrink;
         bias4 += m4.bin[i] - r.bin[i];
         bias4_se2 += se4.bin[i] * se4.bin[i];
     }
     for (int i = 0; i < m.np; i++)
-        q.pix[i] += fabs(m4.pix[i] - r.pix[i]) / 16.0 + 2.0 * se4.pix[i] / 16.0;
+        q.pix[i] += fabs(m4.pix[i] - r.pix[i]) / shrink + 2.0 * se4.pix[i] / shrink;
     /* late bins that only a handful of beams reach in all runs (se then underestimates the
      * error, or is 0): an absolute floor of 1e-4 of the brightest bin */
     double peak = 0;
@@ -365,7 +505,7 @@ static void run_case(const char *name, struct config c, int runs)
     printf("%s: %d runs in %.1f s; image total %.6g vs reference %.6g (%.2f%% +- %.2f%%); "
            "kernel bias at 4R %.3f%% +- %.3f%% -> at R ~%.4f%%\n",
            name, runs, t1 - t0, tot_m, tot, 100 * (tot_m / tot - 1), 100 * tot_se / tot, 100 * bias4 / tot,
-           100 * sqrt(bias4_se2) / tot, 100 * bias4 / tot / 16);
+           100 * sqrt(bias4_se2) / tot, 100 * bias4 / tot / shrink);
     char what[256];
     snprintf(what, sizeof what, "%s: per time bin", name);
     CHECK(phys_compare(what, m.bin, se.bin, r.bin, q.bin, m.nb, 5.0, NULL) == 0);
@@ -379,6 +519,8 @@ static void run_case(const char *name, struct config c, int runs)
     ptpb_scene_destroy(s);
     ptpb_scene_destroy(s4);
 }
+
+static void run_case(const char *name, struct config c, int runs) { run_case_order(name, c, runs, 2); }
 
 /* ---------------------------------------------------------------- against the path tracer */
 
@@ -416,14 +558,23 @@ static const char *spot_light =
     "{\"type\": \"spot\", \"position\": [-0.4, 0.6, 1.6], \"look_at\": [-0.4, 2.0, 1.2], \"emission\": [2, 3, 4],"
     " \"angle\": 40, \"falloff\": 10, \"medium\": \"fog\"}";
 
-static void test_against_path_tracer(int quick, const char *light, int long_beams, int spp_iter, int pt_spp)
+/* points: photon_points (100 000 light paths, R = 2 cm, histogram) instead
+ * of the beams. */
+static void test_against_path_tracer(int quick, const char *light, int long_beams, int spp_iter, int pt_spp,
+                                     int points)
 {
     char json[4096], integ[512];
     int runs = quick ? 4 : 6;
-    snprintf(integ, sizeof integ,
-             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
-             " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s}",
-             8, spp_iter, long_beams ? "true" : "false");
+    if (points)
+        snprintf(integ, sizeof integ,
+                 "{\"type\": \"photon_points\", \"max_bounces\": 3, \"iterations\": 8,"
+                 " \"photons_per_iteration\": 100000, \"spp_per_iteration\": %d, \"radius\": 0.02, \"time_bandwidth\": 0}",
+                 spp_iter);
+    else
+        snprintf(integ, sizeof integ,
+                 "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
+                 " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s}",
+                 8, spp_iter, long_beams ? "true" : "false");
     snprintf(json, sizeof json, glass_fmt, light, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
     snprintf(json, sizeof json, glass_fmt, light, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
@@ -457,10 +608,11 @@ static void test_against_path_tracer(int quick, const char *light, int long_beam
     for (int i = 0; i < ma.np; i++)
         qp[i] = 0.01 * mb.pix[i];
     double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
-    const char *name = light == area_light ? "area light" : "spot light";
-    printf("glass and mirror in fog, %s, 3 bounces, %s beams: beams %.6g (%d runs, %.1f s), path tracer %.6g "
-           "(%d runs, %.1f s): %+.2f%%\n", name, long_beams ? "long" : "short", ta, runs, t1 - t0, tb, runs, t2 - t1,
-           100 * (ta / tb - 1));
+    const char *name = points ? (light == area_light ? "area light, photon points" : "spot light, photon points")
+                              : (light == area_light ? "area light" : "spot light");
+    printf("glass and mirror in fog, %s, 3 bounces, %s: estimate %.6g (%d runs, %.1f s), path tracer %.6g "
+           "(%d runs, %.1f s): %+.2f%%\n", name, points ? "points" : long_beams ? "long beams" : "short beams", ta, runs,
+           t1 - t0, tb, runs, t2 - t1, 100 * (ta / tb - 1));
     char what[128];
     snprintf(what, sizeof what, "glass, %s: per time bin", name);
     CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
@@ -627,8 +779,13 @@ static void test_convergence(int quick)
 int main(void)
 {
     int quick = check_quick();
+    /* a run's estimate is right-skewed (beam x beam 1D: 1/sin(theta)), so each run keeps
+     * 8 iterations and quick mode only takes fewer runs */
+    int runs = quick ? 8 : 12, iters = 8;
     test_schedule();
     test_film_box();
+    test_footprint();
+    test_bvh_brute_force();
     test_memory();
     test_threads();
     test_bad_settings();
@@ -637,11 +794,9 @@ int main(void)
     test_convergence(quick);
     test_surface_photons(quick, 0);
     test_surface_photons(quick, 1);
-    test_against_path_tracer(quick, area_light, 0, 64, 8192);
-    test_against_path_tracer(quick, spot_light, 1, 8, 4096);
-    /* a run's estimate is right-skewed (beam x beam 1D: 1/sin(theta)), so each run keeps
-     * 8 iterations and quick mode only takes fewer runs */
-    int runs = quick ? 8 : 12, iters = 8;
+    test_against_path_tracer(quick, area_light, 0, 64, 8192, 0);
+    test_against_path_tracer(quick, spot_light, 1, 8, 4096, 0);
+    test_against_path_tracer(quick, area_light, 0, 64, 8192, 1);
     struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
@@ -662,10 +817,41 @@ int main(void)
     c.long_beams = 1;
     c.unwarp = 1;
     run_case("pulse unwarped eta 1.33, 2D kernel, long beams", c, runs);
-    /* the non-progressive method: a fixed radius (here the 2D kernel, long beams) */
-    use_classic = 1;
+    c.long_beams = 0;
     c.unwarp = 0;
-    run_case("photon_beams (non-progressive), 2D kernel, long beams", c, runs);
-    use_classic = 0;
+    c.time_bandwidth = 0.6;
+    run_case("pulse eta 1.33, 2D kernel, exponential footprint, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    c.time_bandwidth = 0;
+    /* the non-progressive method: a fixed radius (here the 2D kernel, long beams, the
+     * paper's uniform footprint) */
+    case_method = METHOD_CLASSIC;
+    case_footprint = "uniform";
+    c.long_beams = 1;
+    run_case("photon_beams (non-progressive), 2D kernel, uniform footprint, long beams", c, runs);
+    case_footprint = "exponential";
+    /* photon points: the 2D kernel over points is noisier than over beams (a ray meets
+     * far fewer points), so more light paths and a wider radius. The camera sits in the
+     * medium, so every camera ray starts at |camera - light| from the light: the signal
+     * has an edge in time there (unwarped: at 1.62 m eta / c = 7.2 ns), and a point within
+     * R of the ray's start shifts its time by up to R eta / c. That blur's error near the
+     * edge is first order in R (measured: points at R = 4 cm read 10% above beams at
+     * R = 1 cm in the bin before the edge), so these cases scale the bias measured at 4 R
+     * linearly. */
+    case_method = METHOD_POINTS;
+    struct config cp = {1.0, iters, 200000, 4, 0.04, 0, 0, 0, 0, 0};
+    run_case_order("photon points, pulse eta 1, histogram (progressive R)", cp, runs, 1);
+    cp.eta = 1.33;
+    cp.unwarp = 1;
+    cp.time_bandwidth = 0.6;
+    cp.radius = 0.02;
+    cp.photons = 400000;
+    run_case_order("photon points, pulse unwarped eta 1.33, temporal box T = 0.6 ns (fixed R, T)", cp, runs, 1);
+    cp.unwarp = 0;
+    cp.radius = 0.04;
+    cp.photons = 200000;
+    case_kernel = TEMPORAL_EPANECHNIKOV;
+    run_case_order("photon points, pulse eta 1.33, temporal Epanechnikov T = 0.6 ns (fixed R, T)", cp, runs, 1);
+    case_kernel = TEMPORAL_BOX;
+    case_method = METHOD_BEAMS;
     return check_summary("test_photon_beams");
 }

@@ -49,6 +49,7 @@
  * beam's cylinder instead (Eq. 10, 15-16). Not yet: final gathering. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/params.h"
@@ -58,43 +59,106 @@
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
 #include "photons/beam_bvh.h"
+#include "photons/chord.h"
 #include "film/temporal.h"
 #include "photons/photon_tracer.h"
 #include "photons/progressive.h"
 #include "photons/surface_photons.h"
 #include "scene/scene.h"
 
+/* The three methods that share this file's camera paths. */
+enum pb_method {
+    PB_PROGRESSIVE, /* progressive_photon_beams (Marco et al. 2019) */
+    PB_CLASSIC,     /* photon_beams: non-progressive, 2D, fixed radius (Marco et al. 2017) */
+    PB_POINTS,      /* photon_points: progressive volumetric photon points, space-time kernel */
+};
+
+/* The radiance estimate along camera ray segments in media. */
+enum pb_kernel {
+    PB_KERNEL_1D,     /* beam x beam 1D (Eq. 9, 17) */
+    PB_KERNEL_2D,     /* beam x beam 2D (Eq. 10, 15-16) */
+    PB_KERNEL_POINTS, /* point x beam 2D (photon points, the beam radiance estimate) */
+};
+
 struct pb_settings {
     int iterations, photons, spp;
     double radius, surface_radius, alpha, time_bandwidth, beta_t;
     int progressive, long_beams, surface_photons;
-    int kernel2d;   /* 0: beam x beam 1D, 1: beam x beam 2D */
+    enum pb_kernel kernel;
+    int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
     enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
 };
 
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
-                                   "long_beams", "surface_photons", "surface_radius", "temporal_kernel", NULL};
+                                   "long_beams", "surface_photons", "surface_radius", "temporal_kernel",
+                                   "footprint", NULL};
 
-/* classic: the non-progressive transient photon beams of Marco et al. 2017 ("photon_beams"):
- * the same keys, with the 2D kernel and a fixed radius by default. */
-static ptpb_status parse_settings(const struct ptpb_scene *s, int classic, struct pb_settings *o)
+static const char *const point_keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "radius",
+                                         "alpha", "time_bandwidth", "beta_t", "progressive", "surface_photons",
+                                         "surface_radius", "temporal_kernel", NULL};
+
+/* The default radius R_1 (metres), from what the camera sees: RADIUS_PIXELS times the
+ * footprint of one pixel at the median distance of the first surfaces seen by a 9 x 9
+ * grid of camera rays (rays that see nothing count as the scene's bounds diagonal), and
+ * at most 1% of the bounds diagonal. A blur below a few pixels cannot be seen, and a
+ * scene with a big floor far from the action (pumpkin) no longer gets a radius of
+ * decimetres. */
+#define RADIUS_PIXELS 2.0
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double default_radius(const struct ptpb_scene *s)
+{
+    double diag = bbox_diagonal(s->bounds);
+    if (!(diag > 0))
+        return 0.01;
+    const struct camera *cam = &s->camera;
+    double d[81];
+    int n = 0;
+    for (int j = 0; j < 9; j++)
+        for (int i = 0; i < 9; i++) {
+            int px = (int)((i + 0.5) / 9.0 * cam->width), py = (int)((j + 0.5) / 9.0 * cam->height);
+            vec3 w = camera_ray_dir(cam, px, py, 0.5, 0.5);
+            struct hit h;
+            d[n++] = geometry_intersect(s->geometry, cam->position, w, 0.0, INFINITY, &h) ? h.t : diag;
+        }
+    qsort(d, (size_t)n, sizeof *d, cmp_double);
+    /* the angle one pixel spans at the image centre */
+    int cx = cam->width / 2, cy = cam->height / 2;
+    vec3 a = camera_ray_dir(cam, cx, cy, 0.0, 0.5), b = camera_ray_dir(cam, cx, cy, 1.0, 0.5);
+    double pixel_angle = v3_length(v3_sub(a, b));
+    double r = RADIUS_PIXELS * d[n / 2] * pixel_angle;
+    return r > 0 && r < 0.01 * diag ? r : 0.01 * diag;
+}
+
+/* PB_CLASSIC: the same keys, with the 2D kernel, the uniform footprint and a fixed radius
+ * by default. PB_POINTS: no kernel, footprint or long_beams; the temporal kernel is on by
+ * default (T_1 = one film bin). */
+static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method method, struct pb_settings *o)
 {
     struct params p;
-    const char *kernel;
+    const char *kernel = "points", *footprint = "exponential";
+    int classic = method == PB_CLASSIC, points = method == PB_POINTS;
     params_init(&p, s->integrator.json, s->path, "integrator");
-    double diag = bbox_diagonal(s->bounds);
+    const struct transient_settings *ts = &s->transient;
+    double bin_ns = ts->enabled && ts->bins > 0 ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : 0.0;
     ptpb_status st;
+    o->long_beams = 0;
     if ((st = params_int(&p, "iterations", 16, 1, &o->iterations)) ||
         (st = params_int(&p, "photons_per_iteration", 10000, 1, &o->photons)) ||
         (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp)) ||
-        (st = params_string(&p, "kernel", classic ? "2d" : "1d", &kernel)) ||
-        (st = params_double(&p, "radius", diag > 0 ? 0.01 * diag : 0.01, &o->radius)) ||
+        (!points && (st = params_string(&p, "kernel", classic ? "2d" : "1d", &kernel))) ||
+        (!points && (st = params_string(&p, "footprint", classic ? "uniform" : "exponential", &footprint))) ||
+        (st = params_double(&p, "radius", default_radius(s), &o->radius)) ||
         (st = params_double(&p, "alpha", 2.0 / 3.0, &o->alpha)) ||
-        (st = params_double_min(&p, "time_bandwidth", 0.0, 0.0, &o->time_bandwidth)) ||
+        (st = params_double_min(&p, "time_bandwidth", points ? bin_ns : 0.0, 0.0, &o->time_bandwidth)) ||
         (st = params_double(&p, "beta_t", o->time_bandwidth > 0 ? 0.5 : 0.0, &o->beta_t)) ||
         (st = params_bool(&p, "progressive", !classic, &o->progressive)) ||
-        (st = params_bool(&p, "long_beams", 0, &o->long_beams)) ||
+        (!points && (st = params_bool(&p, "long_beams", 0, &o->long_beams))) ||
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
@@ -103,11 +167,17 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, int classic, struc
         return st;
     if (!temporal_kernel_parse(tk, &o->tkernel))
         return params_error(&p, "temporal_kernel", "expected \"box\" or \"epanechnikov\", got \"%s\"", tk);
-    o->kernel2d = strcmp(kernel, "2d") == 0;
-    if (!o->kernel2d && strcmp(kernel, "1d") != 0)
+    if (points)
+        o->kernel = PB_KERNEL_POINTS;
+    else if (strcmp(kernel, "1d") == 0)
+        o->kernel = PB_KERNEL_1D;
+    else if (strcmp(kernel, "2d") == 0)
+        o->kernel = PB_KERNEL_2D;
+    else
         return params_error(&p, "kernel", "expected \"1d\" or \"2d\" (beam x beam), got \"%s\"", kernel);
-    if (o->kernel2d && o->time_bandwidth > 0)
-        return params_error(&p, "time_bandwidth", "must be 0 with the 2d kernel (its chord already spreads time)");
+    o->footprint_exact = strcmp(footprint, "exponential") == 0;
+    if (!o->footprint_exact && strcmp(footprint, "uniform") != 0)
+        return params_error(&p, "footprint", "expected \"exponential\" or \"uniform\", got \"%s\"", footprint);
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
     if (!(o->surface_radius > 0))
@@ -130,7 +200,8 @@ struct cam {
     double R_s;      /* surface photon radius, metres */
     double T;        /* temporal kernel half-width, ns (0: histogram) */
     enum temporal_kernel tkernel;
-    int kernel2d, long_beams, unwarp, max_bounces, rr_depth;
+    enum pb_kernel kernel;
+    int footprint_exact, long_beams, unwarp, max_bounces, rr_depth;
     int px, py;
     rng *r;
 };
@@ -212,11 +283,19 @@ static void visit_photon(void *ctx, const struct photon *p, double dist2)
     deposit_kernel(g->c, p->opl0 + (g->c->unwarp ? 0.0 : g->opl), v, p->light);
 }
 
-/* Beam x beam 2D (Eq. 10, 15-16): along the chord [a, b] of the ray through the beam's
- * cylinder, s_b(s) = s_b + (s - s_r) cos, so Tr_b(s_b(s)) Tr(s) = exp(-sigma_t (s_b(a) +
- * a)) exp(-sigma_t (1 + cos)(s - a)) integrates in closed form; short beams divide by
- * the probability of reaching s_b at the chord's middle (exact for grey media). K2 =
- * 1/(pi R^2). Time: linear in s along the chord, spread uniformly over its range (W_2D). */
+/* Beam x beam 2D (Eq. 10, 15-16). Along the chord [a, a + len] of the ray through the
+ * beam's cylinder, s_b(a + x) = s_b(a) + x cos, so Tr_b Tr = exp(-sigma_t (s_b(a) + a))
+ * exp(-sigma_t (1 + cos) x), and K2 = 1/(pi R^2). The time is linear in x along the chord.
+ * - uniform footprint (the paper, Eq. 16): the chord's integral in closed form, its time
+ *   spread uniformly over the chord's range (short beams divide by the probability of
+ *   reaching s_b at the chord's middle: exact for grey media);
+ * - exponential footprint (exact): one point x of the chord, drawn with the density of
+ *   the channel-averaged decay exp(-sigma_avg (1 + cos) x), carries the chord's integral
+ *   estimate f(x) / pdf(x) per channel (for grey media exactly the integral) at its own
+ *   time, so the deposit's time follows the true footprint; short beams divide by the
+ *   probability of reaching s_b(x) there (exact for chromatic media too).
+ * With a temporal kernel (time_bandwidth T > 0) the footprint's time (drawn uniformly in
+ * the uniform case) is then spread by K_T. */
 static void visit_beam2d(void *ctx, const struct beam_hit *h)
 {
     const struct segment *g = ctx;
@@ -225,32 +304,65 @@ static void visit_beam2d(void *ctx, const struct beam_hit *h)
     const struct beam *b = h->b;
     double cs = v3_dot(g->w, b->d), a = h->s_lo, len = h->s_hi - h->s_lo;
     double sb_a = h->s_b + (a - h->s_r) * cs, sb_b = h->s_b + (h->s_hi - h->s_r) * cs;
-    double iv[3];
-    for (int k = 0; k < 3; k++) {
-        double sigma = rgb_channel(m->sigma_t, k), x = sigma * (1.0 + cs) * len;
-        double span = x > 1e-9 ? -expm1(-x) / (sigma * (1.0 + cs)) : len;
-        iv[k] = exp(-sigma * (sb_a + a)) * span;
-    }
-    rgb integral = rgb_make(iv[0], iv[1], iv[2]);
-    if (!c->long_beams) {
-        double p_reach = rgb_avg(medium_transmittance(m, 0.5 * (sb_a + sb_b)));
-        if (!(p_reach > 0))
-            return;
-        integral = rgb_scale(integral, 1.0 / p_reach);
-    }
-    double ph = phase_eval(&m->phase, -cs);
-    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, integral));
-    v = rgb_scale(v, ph / (PTPB_PI * c->R * c->R));
-    if (!rgb_is_finite(v) || rgb_is_black(v))
-        return;
     double opl_a = b->opl0 + b->eta * sb_a, opl_b = b->opl0 + b->eta * sb_b;
     if (!c->unwarp) {
         opl_a += g->opl + g->eta * a;
         opl_b += g->opl + g->eta * h->s_hi;
     }
     double delay = m->delay.type != DELAY_NONE ? medium_sample_delay_ns(m, c->r) : 0.0;
+    double ph = phase_eval(&m->phase, -cs);
+    rgb base = rgb_scale(rgb_mul(rgb_mul(g->beta, b->phi), m->sigma_s), ph / (PTPB_PI * c->R * c->R));
+    const struct emission_profile *prof = &c->s->lights[b->light].profile;
+    if (c->footprint_exact) {
+        double pdf, x = chord_sample(m->sigma_t, cs, len, rng_uniform(c->r), &pdf);
+        rgb tr = medium_transmittance(m, sb_a + a + (1.0 + cs) * x);
+        if (!c->long_beams) {
+            double p_reach = rgb_avg(medium_transmittance(m, sb_a + x * cs));
+            if (!(p_reach > 0))
+                return;
+            tr = rgb_scale(tr, 1.0 / p_reach);
+        }
+        rgb v = rgb_mul(base, rgb_scale(tr, 1.0 / pdf));
+        double opl = opl_a + (opl_b - opl_a) * (len > 0 ? x / len : 0.5);
+        deposit_kernel(c, opl + units_ns_to_opl(delay), v, b->light);
+        return;
+    }
+    rgb integral = chord_integral(m->sigma_t, cs, sb_a, a, len);
+    if (!c->long_beams) {
+        double p_reach = rgb_avg(medium_transmittance(m, 0.5 * (sb_a + sb_b)));
+        if (!(p_reach > 0))
+            return;
+        integral = rgb_scale(integral, 1.0 / p_reach);
+    }
+    rgb v = rgb_mul(base, integral);
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    if (c->T > 0) {
+        double opl = opl_a + (opl_b - opl_a) * rng_uniform(c->r);
+        deposit_kernel(c, opl + units_ns_to_opl(delay), v, b->light);
+        return;
+    }
     double t0 = units_opl_to_ns(fmin(opl_a, opl_b)) + delay, t1 = units_opl_to_ns(fmax(opl_a, opl_b)) + delay;
-    film_deposit_box(c->film, c->px, c->py, t0, t1, v, &c->s->lights[b->light].profile);
+    film_deposit_box(c->film, c->px, c->py, t0, t1, v, prof);
+}
+
+/* Point x beam 2D (photon points; the beam radiance estimate of Jarosz et al. 2008): each
+ * point within R of the ray adds K2(u) Phi_p f_p Tr(s_r), K2 = 1/(pi R^2). The points'
+ * flux already holds sigma_s (they sample scattering vertices) and their time the
+ * scattering delay; the contribution arrives at opl_p (+ camera opl to s_r). */
+static void visit_point(void *ctx, const struct beam_hit *h)
+{
+    const struct segment *g = ctx;
+    const struct cam *c = g->c;
+    const struct medium *m = g->m;
+    const struct beam *b = h->b;
+    double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), medium_transmittance(m, h->s_r));
+    v = rgb_scale(v, ph / (PTPB_PI * c->R * c->R));
+    double opl = b->opl0;
+    if (!c->unwarp)
+        opl += g->opl + g->eta * h->s_r;
+    deposit_kernel(c, opl, v, b->light);
 }
 
 static int russian_roulette(const struct cam *c, int events, rgb *beta)
@@ -281,8 +393,10 @@ static void trace_camera(const struct cam *c, double u, double v)
             const struct medium *m = &s->media[reg.medium];
             if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
                 struct segment g = {c, m, w, beta, opl, reg.eta};
-                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events, c->kernel2d};
-                beam_bvh_query(c->bvh, &q, c->kernel2d ? visit_beam2d : visit_beam, &g);
+                static const enum beam_query_kind kinds[] = {BEAM_QUERY_1D, BEAM_QUERY_CHORD, BEAM_QUERY_POINT};
+                static const beam_visit_fn visits[] = {visit_beam, visit_beam2d, visit_point};
+                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events, kinds[c->kernel]};
+                beam_bvh_query(c->bvh, &q, visits[c->kernel], &g);
             }
             beta = rgb_mul(beta, medium_transmittance(m, t_hit));
         }
@@ -360,15 +474,19 @@ static int camera_pass(const struct cam *base, const struct render_context *ctx,
 
 /* ---------------------------------------------------------------- the progressive driver */
 
+static const char *const method_names[] = {"progressive_photon_beams", "photon_beams", "photon_points"};
+static const char *const kernel_names[] = {"beam x beam 1d", "beam x beam 2d", "point x beam 2d"};
+
 static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx,
-                                 int classic)
+                                 enum pb_method method)
 {
     struct pb_settings set;
-    ptpb_status st = parse_settings(s, classic, &set);
+    ptpb_status st = parse_settings(s, method, &set);
     if (st != PTPB_OK)
         return st;
     struct photon_settings ps = {set.photons, s->integrator.max_bounces, s->integrator.rr_depth, set.long_beams,
-                                 set.surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY};
+                                 set.surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY,
+                                 set.kernel == PB_KERNEL_POINTS};
     struct photon_tracer pt;
     if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
         return st;
@@ -379,19 +497,21 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     struct progressive sched, sched_s;
     double beta_t = set.time_bandwidth > 0 ? set.beta_t : 0.0;
     /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
-    double beta_r = (1.0 - beta_t) / (set.kernel2d ? 2.0 : 1.0);
+    double beta_r = (1.0 - beta_t) / (set.kernel == PB_KERNEL_1D ? 1.0 : 2.0);
     progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, beta_r, beta_t);
     snprintf(film->method_settings, sizeof film->method_settings,
-             "%s: iterations %d, light paths %d, spp %d per iteration, kernel %s, %s beams, R_1 %.6g m, "
+             "%s: iterations %d, light paths %d, spp %d per iteration, kernel %s, %s, %s footprint, R_1 %.6g m, "
              "surface R_1 %.6g m, T_1 %.6g ns (%s), alpha %.4g, beta_R %.4g, beta_T %.4g, progressive %d",
-             classic ? "photon_beams" : "progressive_photon_beams", set.iterations, set.photons, set.spp,
-             set.kernel2d ? "2d" : "1d", set.long_beams ? "long" : "short", set.radius, set.surface_radius,
-             set.time_bandwidth, set.time_bandwidth > 0 ? temporal_kernel_name(set.tkernel) : "histogram", set.alpha,
-             beta_r, beta_t, set.progressive);
+             method_names[method], set.iterations, set.photons, set.spp, kernel_names[set.kernel],
+             set.kernel == PB_KERNEL_POINTS ? "points" : set.long_beams ? "long beams" : "short beams",
+             set.kernel == PB_KERNEL_2D ? (set.footprint_exact ? "exponential" : "uniform") : "no", set.radius,
+             set.surface_radius, set.time_bandwidth,
+             set.time_bandwidth > 0 ? temporal_kernel_name(set.tkernel) : "histogram", set.alpha, beta_r, beta_t,
+             set.progressive);
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
     struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
-                       set.time_bandwidth, set.tkernel, set.kernel2d, set.long_beams, film->unwarp,
+                       set.time_bandwidth, set.tkernel, set.kernel, set.footprint_exact, set.long_beams, film->unwarp,
                        s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set.iterations, "iterations", ctx->progress);
@@ -430,24 +550,35 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
 
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    return render_method(s, film, ctx, 0);
+    return render_method(s, film, ctx, PB_PROGRESSIVE);
 }
 
 static ptpb_status render_classic(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    return render_method(s, film, ctx, 1);
+    return render_method(s, film, ctx, PB_CLASSIC);
+}
+
+static ptpb_status render_points(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+{
+    return render_method(s, film, ctx, PB_POINTS);
 }
 
 static ptpb_status check(const struct ptpb_scene *s)
 {
     struct pb_settings o;
-    return parse_settings(s, 0, &o);
+    return parse_settings(s, PB_PROGRESSIVE, &o);
 }
 
 static ptpb_status check_classic(const struct ptpb_scene *s)
 {
     struct pb_settings o;
-    return parse_settings(s, 1, &o);
+    return parse_settings(s, PB_CLASSIC, &o);
+}
+
+static ptpb_status check_points(const struct ptpb_scene *s)
+{
+    struct pb_settings o;
+    return parse_settings(s, PB_POINTS, &o);
 }
 
 const struct integrator_desc integrator_progressive_photon_beams = {
@@ -464,4 +595,12 @@ const struct integrator_desc integrator_photon_beams = {
     keys,
     render_classic,
     check_classic,
+};
+
+const struct integrator_desc integrator_photon_points = {
+    "photon_points",
+    "progressive transient volumetric photon points, point x beam 2D with a temporal kernel (baseline)",
+    point_keys,
+    render_points,
+    check_points,
 };

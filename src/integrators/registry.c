@@ -7,12 +7,14 @@ extern const struct integrator_desc integrator_transient_path_tracer;
 extern const struct integrator_desc integrator_progressive_photon_beams;
 extern const struct integrator_desc integrator_ptpt;
 extern const struct integrator_desc integrator_photon_beams;
+extern const struct integrator_desc integrator_photon_points;
 
 static const struct integrator_desc *const table[] = {
     &integrator_transient_path_tracer,
     &integrator_progressive_photon_beams,
     &integrator_ptpt,
     &integrator_photon_beams,
+    &integrator_photon_points,
     NULL,
 };
 

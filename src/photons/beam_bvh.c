@@ -11,7 +11,9 @@
  * approach of the two lines (s_r on the ray, s_b on the beam) is accepted when
  * u <= R, 0 <= s_r < s_max and t0 <= s_b < t1 of the piece (1D); for 2D, when the chord
  * through the cylinder is not empty and its middle projects into the piece (that ray
- * point lies inside the piece's inflated box, so the piece is always visited). */
+ * point lies inside the piece's inflated box, so the piece is always visited); for
+ * points (zero-length beams, one piece each), when the point lies within R of the ray
+ * segment. */
 #include "photons/beam_bvh.h"
 
 #include <math.h>
@@ -302,7 +304,7 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     vec3 dd = v3_sub(b->o, q->o);
     double cw = v3_dot(q->d, b->d), dw = v3_dot(dd, q->d), db = v3_dot(dd, b->d);
     double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2;
-    if (!q->chord && !(s_b >= p->t0 && s_b < p->t1 && s_r >= 0 && s_r < q->s_max))
+    if (q->kind == BEAM_QUERY_1D && !(s_b >= p->t0 && s_b < p->t1 && s_r >= 0 && s_r < q->s_max))
         return 0;
     /* the distance of two lines: |dd . (d x d_b)| / |d x d_b| */
     double sin_t = sqrt(sin2), u = fabs(v3_dot(dd, c)) / sin_t;
@@ -314,7 +316,27 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     h->u = u;
     h->sin_theta = sin_t;
     h->s_lo = h->s_hi = s_r;
-    return q->chord ? chord(t, q, p, h) : 1;
+    return q->kind == BEAM_QUERY_CHORD ? chord(t, q, p, h) : 1;
+}
+
+/* A photon point (the beam's origin) within R of the ray segment. */
+static int near_point(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
+                      struct beam_hit *h)
+{
+    const struct beam *b = &t->beams[p->beam];
+    vec3 dd = v3_sub(b->o, q->o);
+    double s_r = v3_dot(dd, q->d);
+    if (!(s_r >= 0 && s_r < q->s_max))
+        return 0;
+    double u2 = v3_length2(dd) - s_r * s_r;
+    if (u2 > t->radius * t->radius)
+        return 0;
+    h->b = b;
+    h->s_r = h->s_lo = h->s_hi = s_r;
+    h->s_b = 0;
+    h->u = sqrt(fmax(0.0, u2));
+    h->sin_theta = 1;
+    return 1;
 }
 
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)
@@ -339,7 +361,7 @@ void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_v
             struct beam_hit h;
             if (b->medium != q->medium || b->events > q->max_events)
                 continue;
-            if (closest(t, q, p, &h))
+            if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, p, &h) : closest(t, q, p, &h))
                 visit(ctx, &h);
         }
     }

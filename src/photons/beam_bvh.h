@@ -44,24 +44,32 @@ struct beam_bvh {
     size_t cap_boxes, cap_centroids;
 };
 
+/* What a query asks for (the estimators of Jarosz et al. 2011 / 2008):
+ * BEAM_QUERY_1D    the closest points of the two lines, both inside their segments,
+ *                  within R (beam x beam 1D);
+ * BEAM_QUERY_CHORD the chord of the ray through the beam segment's cylinder of radius R,
+ *                  clipped to the ray segment (beam x beam 2D);
+ * BEAM_QUERY_POINT the beams are points (length 0: photon points at their origin): every
+ *                  point within R of the ray segment, s_r its projection on the ray
+ *                  (point x beam 2D, the beam radiance estimate). */
+enum beam_query_kind { BEAM_QUERY_1D, BEAM_QUERY_CHORD, BEAM_QUERY_POINT };
+
 /* A camera ray segment o + s d, s in [0, s_max), in medium `medium`; only beams with
- * events <= max_events are reported. chord: 0 = 1D queries (the closest points of the
- * two lines, both inside their segments, within R); 1 = 2D queries (the chord of the ray
- * through the beam segment's cylinder of radius R, clipped to the ray segment). */
+ * events <= max_events are reported. */
 struct beam_query {
     vec3 o, d;
     double s_max;
     int medium;
     int max_events;
-    int chord;
+    enum beam_query_kind kind;
 };
 
 struct beam_hit {
     const struct beam *b;
     double s_r;        /* closest point on the ray (line) */
-    double s_b;        /* closest point on the beam (line) */
-    double u;          /* distance between the two lines (<= R) */
-    double sin_theta;  /* |d x b->d| */
+    double s_b;        /* closest point on the beam (line); 0 for points */
+    double u;          /* distance between the two lines, or of the point to the ray (<= R) */
+    double sin_theta;  /* |d x b->d|; 1 for points */
     double s_lo, s_hi; /* chord queries: the ray interval inside the beam's cylinder */
 };
 

@@ -13,6 +13,11 @@
  * (events <= max_bounces - 1), counting events as the path tracer does.
  * Time (Eq. 13): each vertex carries the optical path length from emission (eta * length
  * of every segment, plus sampled scattering delays in metres).
+ * Photon points (set.points, volumetric photon mapping, Jensen and Christensen 1998): no
+ * beams; each medium scattering vertex with events <= max_bounces - 1 becomes a
+ * zero-length beam at the vertex: flux after the free-flight weight (so the points'
+ * density is sigma_s times the fluence, as the beams' is), direction of travel into the
+ * vertex, optical path length to the vertex plus the sampled scattering delay.
  * Surface photons: where a walk reaches a non-specular surface with events <= max_bounces
  * - 1, it leaves a photon (before the bounce), for the surface estimate.
  * Unbounded media: a segment that meets no surface is cut by beam_cut_distance (nothing
@@ -175,9 +180,10 @@ static int emit(struct tracer *t, struct walk *w)
 
 /* ---------------------------------------------------------------- the walk */
 
+/* A beam of the given length from the walk's position (length 0: a photon point). */
 static void store(struct tracer *t, const struct walk *w, double length)
 {
-    if (!(length > 0))
+    if (!(length > 0) && !(length == 0 && t->pt->set.points))
         return;
     struct beam *b = beam_arena_push(t->out);
     if (!b) {
@@ -218,7 +224,8 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     }
     double t_end = hit ? t_surf : beam_cut_distance(m, w->reg.eta, w->opl, t->pt->t_limit_ns[w->light]);
     int can_scatter = w->events < t->last_event;
-    if (t->pt->set.long_beams) {
+    int points = t->pt->set.points;
+    if (t->pt->set.long_beams && !points) {
         store(t, w, t_end);
         if (!can_scatter) {
             w->beta = rgb_mul(w->beta, medium_transmittance(m, t_surf));
@@ -227,16 +234,18 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     }
     struct medium_sample ms;
     medium_sample_distance(m, t_end, t->r, &ms);
-    if (!t->pt->set.long_beams)
+    if (!t->pt->set.long_beams && !points)
         store(t, w, ms.scattered ? ms.t : t_end);
     w->beta = rgb_mul(w->beta, ms.weight);
     if (!ms.scattered)
         return hit && !rgb_is_black(w->beta) ? 0 : -1;
+    w->opl += w->reg.eta * ms.t + units_ns_to_opl(medium_sample_delay_ns(m, t->r));
+    w->o = v3_madd(w->o, w->d, ms.t);
+    if (points)
+        store(t, w, 0.0);
     if (!can_scatter)
         return -1;
     w->events++;
-    w->opl += w->reg.eta * ms.t + units_ns_to_opl(medium_sample_delay_ns(m, t->r));
-    w->o = v3_madd(w->o, w->d, ms.t);
     if (!russian_roulette(t, w))
         return -1;
     double pdf;

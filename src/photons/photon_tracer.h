@@ -27,6 +27,8 @@ struct photon_settings {
     int surface_photons; /* 1: also leave photons on diffuse surfaces */
     uint64_t seed;      /* render seed */
     double t_max_ns;    /* end of the film window (INFINITY when not windowed) */
+    int points;         /* 1: leave photon points at medium scattering vertices instead of
+                           beams (zero-length beams, see photon_tracer.c) */
 };
 
 struct photon_tracer {
