@@ -99,8 +99,9 @@ static int split_methods(struct converge_cli *c, const char *list)
     return c->n_methods ? 0 : tool_usage_error(CMD, "--methods: expected a comma-separated list");
 }
 
-static int option(struct converge_cli *c, int id, const char *v)
+static int option(void *ctx, int id, const char *v)
 {
+    struct converge_cli *c = ctx;
     switch (id) {
     case OPT_REF: c->reference = v; return 0;
     case OPT_REF_SPP:
@@ -133,22 +134,24 @@ static int option(struct converge_cli *c, int id, const char *v)
     return tool_usage_error(CMD, "unexpected option");
 }
 
+/* The positional SCENE.json. */
+static int take_scene(void *ctx, const char *v)
+{
+    struct converge_cli *c = ctx;
+    if (c->scene)
+        return tool_usage_error(CMD, "expected one scene file, got '%s' too", v);
+    c->scene = v;
+    return 0;
+}
+
+/* Unlike the other tools, --help does not stop the scan: every argument is checked. */
 static int parse_cli(struct converge_cli *c, int argc, char **argv)
 {
     struct tool_args a;
     tool_args_init(&a, CMD, argc, argv);
-    const char *v;
-    int id, rc;
-    while ((id = tool_next(&a, options, &v)) != TOOL_END) {
-        if (id == TOOL_ERROR)
-            return TOOL_EXIT_USAGE;
-        if (id == TOOL_POSITIONAL) {
-            if (c->scene)
-                return tool_usage_error(CMD, "expected one scene file, got '%s' too", v);
-            c->scene = v;
-        } else if ((rc = option(c, id, v)) != 0)
-            return rc;
-    }
+    int rc = tool_parse_all(&a, options, option, take_scene, c, NULL);
+    if (rc)
+        return rc;
     if (c->help)
         return 0;
     if (!c->scene)

@@ -100,8 +100,9 @@ static int take_size(struct profile_cli *c, const char *v)
     return 0;
 }
 
-static int take_option(struct profile_cli *c, int id, const char *v)
+static int take_option(void *ctx, int id, const char *v)
 {
+    struct profile_cli *c = ctx;
     switch (id) {
     case OPT_PIXEL:
         if (!tool_parse_pair(v, &c->x, &c->y))
@@ -120,6 +121,16 @@ static int take_option(struct profile_cli *c, int id, const char *v)
     }
 }
 
+/* The positional render directory. */
+static int take_dir(void *ctx, const char *v)
+{
+    struct profile_cli *c = ctx;
+    if (c->n_dirs == MAX_RENDERS)
+        return tool_usage_error(CMD, "at most %d render directories, got more ('%s')", MAX_RENDERS, v);
+    c->dirs[c->n_dirs++] = v;
+    return 0;
+}
+
 static int parse(struct profile_cli *c, int argc, char **argv)
 {
     memset(c, 0, sizeof *c);
@@ -128,18 +139,7 @@ static int parse(struct profile_cli *c, int argc, char **argv)
     c->height = 500;
     struct tool_args a;
     tool_args_init(&a, CMD, argc, argv);
-    const char *v;
-    int id, rc = 0;
-    while (!rc && !c->help && (id = tool_next(&a, options, &v)) != TOOL_END) {
-        if (id == TOOL_ERROR)
-            return TOOL_EXIT_USAGE;
-        if (id != TOOL_POSITIONAL)
-            rc = take_option(c, id, v);
-        else if (c->n_dirs == MAX_RENDERS)
-            rc = tool_usage_error(CMD, "at most %d render directories, got more ('%s')", MAX_RENDERS, v);
-        else
-            c->dirs[c->n_dirs++] = v;
-    }
+    int rc = tool_parse_all(&a, options, take_option, take_dir, c, &c->help);
     if (rc || c->help)
         return rc;
     if (c->n_dirs == 0)

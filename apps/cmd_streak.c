@@ -65,8 +65,9 @@ struct streak_cli {
     int auto_exposure, scale, raw, help;
 };
 
-static int take_option(struct streak_cli *c, int id, const char *v)
+static int take_option(void *ctx, int id, const char *v)
 {
+    struct streak_cli *c = ctx;
     switch (id) {
     case OPT_ROW:
         if (!tool_parse_int(v, 0, INT_MAX, &c->row))
@@ -92,24 +93,23 @@ static int take_option(struct streak_cli *c, int id, const char *v)
     }
 }
 
+/* The positional render directory. */
+static int take_dir(void *ctx, const char *v)
+{
+    struct streak_cli *c = ctx;
+    if (c->dir)
+        return tool_usage_error(CMD, "unexpected argument '%s' (one render directory only)", v);
+    c->dir = v;
+    return 0;
+}
+
 static int parse(struct streak_cli *c, int argc, char **argv)
 {
     memset(c, 0, sizeof *c);
     c->auto_exposure = 1;
     struct tool_args a;
     tool_args_init(&a, CMD, argc, argv);
-    const char *v;
-    int id, rc = 0;
-    while (!rc && !c->help && (id = tool_next(&a, options, &v)) != TOOL_END) {
-        if (id == TOOL_ERROR)
-            return TOOL_EXIT_USAGE;
-        if (id != TOOL_POSITIONAL)
-            rc = take_option(c, id, v);
-        else if (c->dir)
-            rc = tool_usage_error(CMD, "unexpected argument '%s' (one render directory only)", v);
-        else
-            c->dir = v;
-    }
+    int rc = tool_parse_all(&a, options, take_option, take_dir, c, &c->help);
     if (rc || c->help)
         return rc;
     if (!c->dir)

@@ -110,16 +110,19 @@ struct video {
 /* ---------------------------------------------------------------------------------- */
 /* Command line */
 
-static int add_dir(struct video_cli *c, const char *v)
+/* A positional DIR or --side-by-side DIR. */
+static int add_dir(void *ctx, const char *v)
 {
+    struct video_cli *c = ctx;
     if (c->n_dirs == MAX_PANELS)
         return tool_usage_error(CMD, "at most %d panels, got more ('%s')", MAX_PANELS, v);
     c->dirs[c->n_dirs++] = v;
     return 0;
 }
 
-static int take_option(struct video_cli *c, int id, const char *v)
+static int take_option(void *ctx, int id, const char *v)
 {
+    struct video_cli *c = ctx;
     switch (id) {
     case OPT_OUTPUT:
         if (!*v)
@@ -153,13 +156,7 @@ static int parse(struct video_cli *c, int argc, char **argv)
     c->auto_exposure = 1;
     struct tool_args a;
     tool_args_init(&a, CMD, argc, argv);
-    const char *v;
-    int id, rc = 0;
-    while (!rc && !c->help && (id = tool_next(&a, options, &v)) != TOOL_END) {
-        if (id == TOOL_ERROR)
-            return TOOL_EXIT_USAGE;
-        rc = id == TOOL_POSITIONAL ? add_dir(c, v) : take_option(c, id, v);
-    }
+    int rc = tool_parse_all(&a, options, take_option, add_dir, c, &c->help);
     if (!rc && !c->help && c->n_dirs == 0)
         return tool_usage_error(CMD, "missing render directory DIR");
     return rc;

@@ -69,6 +69,19 @@ int tool_next(struct tool_args *a, const struct tool_option *opts, const char **
     return TOOL_ERROR;
 }
 
+int tool_parse_all(struct tool_args *a, const struct tool_option *opts, tool_option_fn take,
+                   tool_positional_fn positional, void *ctx, const int *stop_flag)
+{
+    const char *v;
+    int id, rc = 0;
+    while (!rc && !(stop_flag && *stop_flag) && (id = tool_next(a, opts, &v)) != TOOL_END) {
+        if (id == TOOL_ERROR)
+            return TOOL_EXIT_USAGE;
+        rc = id == TOOL_POSITIONAL ? positional(ctx, v) : take(ctx, id, v);
+    }
+    return rc;
+}
+
 int tool_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;

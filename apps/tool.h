@@ -38,6 +38,17 @@ void tool_args_init(struct tool_args *a, const char *cmd, int argc, char **argv)
  * printed; exit with TOOL_EXIT_USAGE). */
 int tool_next(struct tool_args *a, const struct tool_option *opts, const char **value);
 
+/* Called by tool_parse_all for each option (value NULL for a flag) and each positional
+ * argument; ctx is the caller's. Return 0, or an exit code (after the message) to stop. */
+typedef int (*tool_option_fn)(void *ctx, int id, const char *value);
+typedef int (*tool_positional_fn)(void *ctx, const char *arg);
+/* Scan all the arguments with tool_next, handing each to take or positional, until the
+ * end, the first non-zero return of a callback (returned as is), or a scan error
+ * (TOOL_EXIT_USAGE). With stop_flag non-NULL, the scan also stops, returning 0, as soon
+ * as *stop_flag is non-zero (e.g. set by --help: later arguments are not looked at). */
+int tool_parse_all(struct tool_args *a, const struct tool_option *opts, tool_option_fn take,
+                   tool_positional_fn positional, void *ctx, const int *stop_flag);
+
 /* "ptpb: CMD: message" + "see 'ptpb CMD --help'"; returns TOOL_EXIT_USAGE. */
 int tool_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* "ptpb: CMD: message"; returns code. */
