@@ -46,7 +46,7 @@ strip() {
 }
 
 # ---- renders: each scene at its preview preset (scenes/README.md) ----
-render cornell_fog      "$TMP/cornell_fog"      --set renderer.spp=256
+render cornell_fog      "$TMP/cornell_fog"
 render cornell_spheres  "$TMP/cornell_spheres"  --set 'camera.resolution=[128,128]' --set integrator.iterations=4
 render cornell_spheres  "$TMP/cornell_spheres_unwarped" --set 'camera.resolution=[128,128]' --set integrator.iterations=4 --set transient.unwarp=true
 render mirrors          "$TMP/mirrors"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 1.5
