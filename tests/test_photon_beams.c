@@ -43,7 +43,7 @@ static const char *scene_fmt =
     "{\"media\": [{\"name\": \"m\", \"type\": \"homogeneous\", \"sigma_s\": [0.5, 0.8, 0.3],"
     " \"sigma_a\": [0.1, 0.05, 0.2], \"ior\": %g, \"phase_function\": {\"type\": \"henyey_greenstein\", \"g\": 0.3}}],"
     " \"primitives\": [{\"type\": \"point\", \"position\": [0.6, 0.1, 1.5], \"emission\": [1, 2, 3], \"medium\": \"m\","
-    "   \"emission_profile\": {\"type\": \"pulse\"}}],"
+    "   \"emission_profile\": %s}],"
     " \"camera\": {\"type\": \"pinhole\", \"resolution\": [4, 3], \"fov\": 20, \"medium\": \"m\","
     "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
     " \"integrator\": %s,"
@@ -66,6 +66,7 @@ enum { METHOD_BEAMS, METHOD_CLASSIC, METHOD_POINTS };
 static int case_method = METHOD_BEAMS;
 static enum temporal_kernel case_kernel = TEMPORAL_BOX;
 static const char *case_footprint = "exponential";
+static const char *case_profile = "{\"type\": \"pulse\"}";
 
 /* The scene's JSON for a configuration. A time bandwidth fixes R and T (no shrinking). */
 static void scene_json(const struct config *c, char *json, size_t size)
@@ -87,7 +88,7 @@ static void scene_json(const struct config *c, char *json, size_t size)
                  case_method == METHOD_CLASSIC ? "photon_beams" : "progressive_photon_beams", c->iterations, c->photons,
                  c->spp, c->radius, c->long_beams ? "true" : "false", c->time_bandwidth, progressive,
                  c->kernel2d ? "2d" : "1d", tk, case_footprint);
-    snprintf(json, size, scene_fmt, c->eta, integ, c->threads, c->unwarp ? "true" : "false");
+    snprintf(json, size, scene_fmt, c->eta, case_profile, integ, c->threads, c->unwarp ? "true" : "false");
 }
 
 static ptpb_scene *load(const struct config *c)
@@ -414,7 +415,7 @@ struct sums {
     double *bin, *pix;
 };
 
-static void sums_of(const double *cells, int w, int h, int T, int squared, struct sums *o)
+static void sums_of(const double *cells, int w, int h, int T, struct sums *o)
 {
     o->nb = T * 3;
     o->np = w * h * 3;
@@ -424,16 +425,45 @@ static void sums_of(const double *cells, int w, int h, int T, int squared, struc
         for (int j = 0; j < T; j++)
             for (int c = 0; c < 3; c++) {
                 double v = cells[((size_t)p * T + j) * 3 + c];
-                v = squared ? v * v : v;
                 o->bin[j * 3 + c] += v;
                 o->pix[p * 3 + c] += v;
             }
-    if (squared) {
-        for (int i = 0; i < o->nb; i++)
-            o->bin[i] = sqrt(o->bin[i]);
-        for (int i = 0; i < o->np; i++)
-            o->pix[i] = sqrt(o->pix[i]);
-    }
+}
+
+/* The standard error of the whole film's sum, per run across the runs. */
+static double total_se(const struct phys_stats *st)
+{
+    size_t cells = (size_t)st->w * st->h * st->bins * 3;
+    int *g = calloc(cells, sizeof *g);
+    double m, se;
+    phys_group_stats(st, g, 1, &m, &se);
+    free(g);
+    return se;
+}
+
+/* Standard errors of those sums, formed per run and compared across the runs: the cells
+ * of one run are correlated (bins of a pixel share photons; with a continuous source one
+ * contribution fills every later bin), so their errors do not add in quadrature. */
+static void sums_se(const struct phys_stats *st, struct sums *o)
+{
+    int w = st->w, h = st->h, T = st->bins;
+    size_t cells = (size_t)w * h * T * 3;
+    int *gb = malloc(cells * sizeof *gb), *gp = malloc(cells * sizeof *gp);
+    for (int p = 0; p < w * h; p++)
+        for (int j = 0; j < T; j++)
+            for (int c = 0; c < 3; c++) {
+                size_t i = ((size_t)p * T + j) * 3 + c;
+                gb[i] = j * 3 + c;
+                gp[i] = p * 3 + c;
+            }
+    o->nb = T * 3;
+    o->np = w * h * 3;
+    o->bin = calloc(o->nb, sizeof(double));
+    o->pix = calloc(o->np, sizeof(double));
+    double *mb = malloc(o->nb * sizeof *mb), *mp = malloc(o->np * sizeof *mp);
+    phys_group_stats(st, gb, o->nb, mb, o->bin);
+    phys_group_stats(st, gp, o->np, mp, o->pix);
+    free(gb), free(gp), free(mb), free(mp);
 }
 
 static void sums_free(struct sums *s)
@@ -476,18 +506,19 @@ static void run_case_order(const char *name, struct config c, int runs, int orde
     for (size_t i = 0; i < cells; i++)
         qe[i] = fabs(ref2[i] - ref[i]);
     struct sums m, se, r, q, m4, se4;
-    sums_of(st.mean, w, h, T, 0, &m);
-    sums_of(st.se, w, h, T, 1, &se);
-    sums_of(ref2, w, h, T, 0, &r);
-    sums_of(qe, w, h, T, 0, &q);
-    sums_of(st4.mean, w, h, T, 0, &m4);
-    sums_of(st4.se, w, h, T, 1, &se4);
+    sums_of(st.mean, w, h, T, &m);
+    sums_se(&st, &se);
+    sums_of(ref2, w, h, T, &r);
+    sums_of(qe, w, h, T, &q);
+    sums_of(st4.mean, w, h, T, &m4);
+    sums_se(&st4, &se4);
     /* kernel bias at R = (bias at 4R) / 16, kept positive; add it to the quadrature error */
     double bias4 = 0, bias4_se2 = 0;
     for (int i = 0; i < m.nb; i++) {
         q.bin[i] += fabs(m4.bin[i] - r.bin[i]) / shrink + 2.0 * se4.bin[i] / shrink;
         bias4 += m4.bin[i] - r.bin[i];
-        bias4_se2 += se4.bin[i] * se4.bin[i];
+        if (isfinite(se4.bin[i]))
+            bias4_se2 += se4.bin[i] * se4.bin[i];
     }
     for (int i = 0; i < m.np; i++)
         q.pix[i] += fabs(m4.pix[i] - r.pix[i]) / shrink + 2.0 * se4.pix[i] / shrink;
@@ -498,10 +529,7 @@ static void run_case_order(const char *name, struct config c, int runs, int orde
         peak = fmax(peak, r.bin[i]);
     for (int i = 0; i < m.nb; i++)
         q.bin[i] += 1e-4 * peak;
-    double tot = total(r.bin, m.nb), tot_m = total(m.bin, m.nb), tot_se = 0;
-    for (int i = 0; i < m.nb; i++)
-        tot_se += se.bin[i] * se.bin[i];
-    tot_se = sqrt(tot_se);
+    double tot = total(r.bin, m.nb), tot_m = total(m.bin, m.nb), tot_se = total_se(&st);
     printf("%s: %d runs in %.1f s; image total %.6g vs reference %.6g (%.2f%% +- %.2f%%); "
            "kernel bias at 4R %.3f%% +- %.3f%% -> at R ~%.4f%%\n",
            name, runs, t1 - t0, tot_m, tot, 100 * (tot_m / tot - 1), 100 * tot_se / tot, 100 * bias4 / tot,
@@ -589,10 +617,10 @@ static void test_against_path_tracer(int quick, const char *light, int long_beam
     int w = a.w, h = a.h, T = a.bins;
     size_t cells = (size_t)w * h * T * 3;
     struct sums ma, sa, mb, sb_;
-    sums_of(a.mean, w, h, T, 0, &ma);
-    sums_of(a.se, w, h, T, 1, &sa);
-    sums_of(b.mean, w, h, T, 0, &mb);
-    sums_of(b.se, w, h, T, 1, &sb_);
+    sums_of(a.mean, w, h, T, &ma);
+    sums_se(&a, &sa);
+    sums_of(b.mean, w, h, T, &mb);
+    sums_se(&b, &sb_);
     /* combined errors; allowances: 1% of each value for the kernel bias, and 1e-4 of the
      * brightest bin for late bins that few paths reach */
     for (int i = 0; i < ma.nb; i++)
@@ -618,10 +646,8 @@ static void test_against_path_tracer(int quick, const char *light, int long_beam
     CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
     snprintf(what, sizeof what, "glass, %s: per pixel", name);
     CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
-    double se_tot = 0;
-    for (int i = 0; i < ma.nb; i++)
-        se_tot += sa.bin[i] * sa.bin[i];
-    CHECK(fabs(ta - tb) < 5 * sqrt(se_tot) + 0.01 * tb);
+    double se_a = total_se(&a), se_b = total_se(&b);
+    CHECK(fabs(ta - tb) < 5 * sqrt(se_a * se_a + se_b * se_b) + 0.01 * tb);
     (void)cells;
     free(qb), free(qp);
     sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sb_);
@@ -706,10 +732,10 @@ static void test_surface_photons(int quick, int unwarp)
     for (size_t i = 0; i < cells; i++)
         qe[i] = fabs(ref2[i] - ref[i]);
     struct sums m, se, r, q;
-    sums_of(st.mean, w, h, T, 0, &m);
-    sums_of(st.se, w, h, T, 1, &se);
-    sums_of(ref2, w, h, T, 0, &r);
-    sums_of(qe, w, h, T, 0, &q);
+    sums_of(st.mean, w, h, T, &m);
+    sums_se(&st, &se);
+    sums_of(ref2, w, h, T, &r);
+    sums_of(qe, w, h, T, &q);
     /* allowances: the 2D kernel's bias (R_s = 2 cm on a field that varies over ~1 m), and
      * 1e-3 of the brightest bin for the late bins of the far corners, which few photons reach */
     double peak = 0;
@@ -749,7 +775,7 @@ static void test_convergence(int quick)
     reference(s, 8, 2000, 0.0, ref);
     ptpb_scene_destroy(s);
     struct sums r;
-    sums_of(ref, w, h, T, 0, &r);
+    sums_of(ref, w, h, T, &r);
     double rms[2] = {0, 0};
     const int iters[2] = {2, 16};
     for (int k = 0; k < 2; k++) {
@@ -760,7 +786,7 @@ static void test_convergence(int quick)
             for (size_t i = 0; i < cells; i++)
                 cellv[i] = ptpb_film_data(f)[i];
             struct sums m;
-            sums_of(cellv, w, h, T, 0, &m);
+            sums_of(cellv, w, h, T, &m);
             for (int i = 0; i < m.np; i++)
                 rms[k] += (m.pix[i] - r.pix[i]) * (m.pix[i] - r.pix[i]) / (m.np * seeds);
             sums_free(&m);
@@ -829,6 +855,22 @@ int main(void)
     c.long_beams = 1;
     run_case("photon_beams (non-progressive), 2D kernel, uniform footprint, long beams", c, runs);
     case_footprint = "exponential";
+    case_method = METHOD_BEAMS;
+    /* other emission profiles (the film applies them exactly, the reference too) */
+    struct config cc = {1.33, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
+    case_profile = "{\"type\": \"continuous\", \"t0\": 0.5}";
+    run_case("continuous eta 1.33, 1D kernel, short beams", cc, runs);
+    cc.kernel2d = 1;
+    cc.unwarp = 1;
+    cc.time_bandwidth = 0.6;
+    case_kernel = TEMPORAL_EPANECHNIKOV;
+    run_case("continuous unwarped eta 1.33, 2D kernel, temporal Epanechnikov T = 0.6 ns (fixed R, T)", cc, runs);
+    case_kernel = TEMPORAL_BOX;
+    cc.kernel2d = 0;
+    cc.unwarp = 0;
+    case_profile = "{\"type\": \"gaussian\", \"t0\": 1.0, \"fwhm\": 1.5}";
+    run_case("gaussian eta 1.33, 1D kernel, temporal box T = 0.6 ns (fixed R, T)", cc, runs);
+    case_profile = "{\"type\": \"pulse\"}";
     /* photon points: the 2D kernel over points is noisier than over beams (a ray meets
      * far fewer points), so more light paths and a wider radius. The camera sits in the
      * medium, so every camera ray starts at |camera - light| from the light: the signal

@@ -1,6 +1,8 @@
 /* photon_beams.c - "progressive_photon_beams": progressive transient photon beams
  * (Marco et al. 2019), beam x beam 1D and 2D estimates (Jarosz et al. 2011), plus surface
- * photons (progressive photon mapping) where camera paths end.
+ * photons (progressive photon mapping) where camera paths end; and the two photon
+ * baselines that share its camera paths: "photon_beams" (non-progressive, 2D, Marco et
+ * al. 2017) and "photon_points" (progressive volumetric photon points, point x beam 2D).
  *
  * Keys of the "integrator" object (beyond type, max_bounces, rr_depth):
  *   iterations             int >= 1    16      progressive iterations (renderer.spp unused)
@@ -8,13 +10,15 @@
  *   spp_per_iteration      int >= 1    1       camera samples per pixel per iteration
  *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R);
  *                                              "2d" = beam x beam 2D, box K2 = 1/(pi R^2)
- *   radius                 metres > 0  0.01 * scene bounds diagonal   R_1
+ *   radius                 metres > 0  2 pixel footprints (default_radius)   R_1
  *   alpha                  (0, 1)      2/3     shrinking rate (Eq. 20)
  *   time_bandwidth         ns >= 0     0       T_1, half-width of a temporal box kernel
  *                                              (K_T = 1/(2T) on [t - T, t + T]); 0 = histogram
  *   beta_t                 [0, 1)      1/2 with a temporal kernel, else 0
  *                                              the shrinking share of T; R gets 1 - beta_t
  *   temporal_kernel        string      "box"   K_T: "box" or "epanechnikov" (with time_bandwidth)
+ *   footprint              string      "exponential"  2D kernel: the chord's time distribution,
+ *                                              exact ("exponential") or uniform (Eq. 16)
  *   progressive            bool        true    shrink R (and T) after every iteration
  *   long_beams             bool        false   beams to the next surface (else to the next
  *                                              sampled scattering vertex)
@@ -46,7 +50,9 @@
  * spread uniformly over [t - T, t + T] (box K_T, Eq. 18; each bin gets the kernel's
  * integral over it, convolved exactly with the emission profile). Unwarp leaves out the
  * camera part. The 2D kernel (visit_beam2d) integrates along the ray's chord through each
- * beam's cylinder instead (Eq. 10, 15-16). Not yet: final gathering. */
+ * beam's cylinder instead (Eq. 10, 15-16); photon_points store scattering vertices as
+ * zero-length beams and gather them with the point x beam 2D kernel (visit_point). Not
+ * yet: final gathering. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
