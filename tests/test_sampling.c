@@ -151,45 +151,10 @@ static void test_equiangular(void)
     }
 }
 
-/* Free flight in a chromatic medium: E[weight * 1(pass)] = Tr(d) per channel and
- * E[weight * 1(scatter)] = integral of Tr sigma_s = sigma_s / sigma_t (1 - Tr(d)). */
-static void test_free_flight(void)
-{
-    struct medium m = {0};
-    m.sigma_s = rgb_make(0.5, 1.0, 2.0);
-    m.sigma_a = rgb_make(0.1, 0.2, 0.0);
-    m.sigma_t = rgb_add(m.sigma_s, m.sigma_a);
-    m.phase.type = PHASE_ISOTROPIC;
-    double dist = 1.3;
-    rng r = rng_make(5, 6, 7);
-    int n = 400000;
-    double pass[3] = {0}, scat[3] = {0}, pass2[3] = {0}, scat2[3] = {0};
-    for (int i = 0; i < n; i++) {
-        struct medium_sample s;
-        medium_sample_distance(&m, dist, &r, &s);
-        for (int c = 0; c < 3; c++) {
-            double w = rgb_channel(s.weight, c);
-            if (s.scattered) {
-                scat[c] += w;
-                scat2[c] += w * w;
-            } else {
-                pass[c] += w;
-                pass2[c] += w * w;
-            }
-        }
-    }
-    for (int c = 0; c < 3; c++) {
-        double st = rgb_channel(m.sigma_t, c), ss = rgb_channel(m.sigma_s, c), tr = exp(-st * dist);
-        double mp = pass[c] / n, ms = scat[c] / n;
-        double sp = sqrt((pass2[c] / n - mp * mp) / n), sss = sqrt((scat2[c] / n - ms * ms) / n);
-        CHECK_NEAR(mp, tr, 5 * sp + 1e-12);
-        CHECK_NEAR(ms, ss / st * (1 - tr), 5 * sss + 1e-12);
-    }
-}
-
-/* Hero-channel free flight (the path tracer's): with the hero channel uniform, the
- * estimate f / avg(pdf) is the balance-heuristic combination of the three channels'
- * samplers, so it has the same expectations as above; the pdf it reports for the hero
+/* Hero-channel free flight (the path and photon tracers'): with the hero channel uniform,
+ * the estimate f / avg(pdf) is the balance-heuristic combination of the three channels'
+ * samplers, so E[weight * 1(pass)] = Tr(d) per channel and E[weight * 1(scatter)] =
+ * sigma_s / sigma_t (1 - Tr(d)); the pdf it reports for the hero
  * channel is that channel's own density. */
 static void test_free_flight_hero(void)
 {
@@ -230,7 +195,6 @@ int main(void)
     test_fresnel();
     test_lambert();
     test_equiangular();
-    test_free_flight();
     test_free_flight_hero();
     return check_summary("test_sampling");
 }

@@ -35,16 +35,14 @@
 #include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
+#include "media/spectral.h"
 #include "photons/progressive.h"
 #include "scene/scene.h"
 
 struct path {
     vec3 o, d;
     struct region reg;
-    rgb beta;          /* throughput / pdf: thr / avg(dpdf) */
-    rgb thr;           /* product of path values over the pdfs that do not depend on colour */
-    rgb dpdf;          /* per channel: product of the free-flight pdfs (spectral MIS) */
-    int hero;          /* colour channel that drives free flight on this path */
+    struct spectral_throughput w; /* throughput, spectral MIS over the whole path */
     double opl;        /* camera -> current vertex, metres */
     double opl_first;  /* camera -> first non-specular vertex (unwarp), metres */
     int have_first;
@@ -65,28 +63,6 @@ struct tracer {
     enum temporal_kernel kernel;
     double h_ns;                 /* its half-width this iteration */
 };
-
-/* Multiply the throughput by w (a value over a colour-independent pdf). */
-static void path_scale(struct path *p, rgb w)
-{
-    p->thr = rgb_mul(p->thr, w);
-    p->beta = rgb_mul(p->beta, w);
-}
-
-/* A free-flight outcome: value f and per-channel pdfs; renormalised to stay in range. */
-static void path_flight(struct path *p, rgb f, rgb pdf)
-{
-    p->thr = rgb_mul(p->thr, f);
-    p->dpdf = rgb_mul(p->dpdf, pdf);
-    double norm = rgb_max(p->dpdf);
-    if (!(norm > 0)) {
-        p->beta = p->thr = rgb_gray(0);
-        return;
-    }
-    p->dpdf = rgb_scale(p->dpdf, 1.0 / norm);
-    p->thr = rgb_scale(p->thr, 1.0 / norm);
-    p->beta = rgb_scale(p->thr, 1.0 / rgb_avg(p->dpdf));
-}
 
 static void deposit(const struct tracer *t, const struct path *p, double opl_total, rgb v, const struct light *l)
 {
@@ -131,7 +107,7 @@ static void nee_surface(const struct tracer *t, const struct path *p, vec3 x, ve
     if (!transport_shadow(s, offset_origin(x, n, ls.wi), ls.wi, ls.dist, p->reg, &tr, &opl_seg))
         return;
     double w = ls.pdf_solid > 0 ? mis_power(ls.pdf_solid * pmf, bsdf_pdf(b, n, wo, ls.wi)) : 1.0;
-    rgb v = rgb_scale(rgb_mul(rgb_mul(p->beta, f), rgb_mul(ls.li, tr)), w / pmf);
+    rgb v = rgb_scale(rgb_mul(rgb_mul(p->w.beta, f), rgb_mul(ls.li, tr)), w / pmf);
     deposit(t, p, p->opl + opl_seg, v, l);
 }
 
@@ -174,7 +150,7 @@ static void nee_medium(const struct tracer *t, const struct path *p, const struc
         equiangular_setup(&e, seg_o, p->d, seg_tmax, l->position);
         w = mis_power(medium_distance_pdf(m, t_x), equiangular_pdf(&e, t_x));
     }
-    connect_medium(t, p, m, x, p->beta, p->opl, li, pmf, &ls, w);
+    connect_medium(t, p, m, x, p->w.beta, p->opl, li, pmf, &ls, w);
 }
 
 /* Equiangular sampling of a scattering point on the segment towards a point/spot light. */
@@ -197,7 +173,7 @@ static void equiangular_medium(const struct tracer *t, struct path *p, const str
     struct light_sample ls;
     if (!light_sample_from(l, s->shapes, x, 0, 0, 0, &ls))
         return;
-    rgb beta = rgb_scale(rgb_mul(p->beta, rgb_mul(medium_transmittance(m, tx), m->sigma_s)), 1.0 / pdf_eq);
+    rgb beta = rgb_scale(rgb_mul(p->w.beta, rgb_mul(medium_transmittance(m, tx), m->sigma_s)), 1.0 / pdf_eq);
     double w = mis_power(pdf_eq, medium_distance_pdf(m, tx));
     double opl = p->opl + p->reg.eta * tx;
     struct path q = *p;
@@ -210,10 +186,10 @@ static int russian_roulette(const struct tracer *t, struct path *p)
 {
     if (p->events < t->rr_depth)
         return 1;
-    double q = fmin(0.95, rgb_max(p->beta));
+    double q = fmin(0.95, rgb_max(p->w.beta));
     if (rng_uniform(t->r) >= q)
         return 0;
-    path_scale(p, rgb_gray(1.0 / q));
+    spectral_scale(&p->w, rgb_gray(1.0 / q));
     return 1;
 }
 
@@ -232,7 +208,7 @@ static void hit_emitter(const struct tracer *t, struct path *p, const struct hit
     if (!p->last_delta)
         w = mis_power(p->last_pdf, light_pdf_solid(l, s->shapes, p->last_vertex, h->p, h->n) * scene_light_pmf(s, li));
     mark_first(p, p->opl);
-    deposit(t, p, p->opl, rgb_scale(rgb_mul(p->beta, le), w), l);
+    deposit(t, p, p->opl, rgb_scale(rgb_mul(p->w.beta, le), w), l);
 }
 
 /* A medium segment of length tmax from p->o: NEE techniques and free flight. Returns 1 if
@@ -245,10 +221,10 @@ static int medium_segment(const struct tracer *t, struct path *p, double tmax)
     if (can_scatter)
         equiangular_medium(t, p, m, tmax);
     struct medium_sample_spectral ms;
-    medium_sample_distance_hero(m, tmax, p->hero, rng_uniform(t->r), &ms);
-    path_flight(p, ms.f, ms.pdf);
+    medium_sample_distance_hero(m, tmax, p->w.hero, rng_uniform(t->r), &ms);
+    spectral_flight(&p->w, ms.f, ms.pdf);
     if (!ms.scattered)
-        return rgb_is_black(p->beta) ? -1 : 0;
+        return rgb_is_black(p->w.beta) ? -1 : 0;
     if (!can_scatter)
         return -1;
     p->events++;
@@ -291,7 +267,7 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
     struct bsdf_sample bs;
     if (!bsdf_sample(b, h->n, wo, rng_uniform(t->r), rng_uniform(t->r), &bs))
         return 0;
-    path_scale(p, bs.weight);
+    spectral_scale(&p->w, bs.weight);
     if (b->type != BSDF_NULL) {
         p->last_delta = bs.delta;
         p->last_pdf = bs.pdf;
@@ -303,7 +279,7 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
     p->d = bs.wi;
     if (b->type != BSDF_NULL && !russian_roulette(t, p))
         return 0;
-    return !rgb_is_black(p->beta);
+    return !rgb_is_black(p->w.beta);
 }
 
 static void trace_sample(const struct tracer *t, double u, double v)
@@ -314,10 +290,7 @@ static void trace_sample(const struct tracer *t, double u, double v)
     p.d = camera_ray_dir(&s->camera, t->px, t->py, u, v);
     p.reg.medium = s->camera.medium;
     p.reg.eta = region_medium_eta(s, s->camera.medium);
-    p.beta = p.thr = p.dpdf = rgb_gray(1.0);
-    p.hero = (int)(rng_uniform(t->r) * 3.0);
-    if (p.hero > 2)
-        p.hero = 2;
+    spectral_init(&p.w, rng_uniform(t->r));
     p.opl = p.opl_first = 0.0;
     p.have_first = 0;
     p.events = 0;

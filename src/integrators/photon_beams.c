@@ -40,9 +40,9 @@
  * chain are added. Along every medium segment [0, s_surface) each beam of the same medium
  * whose closest approach u <= R adds (Eq. 9, 17)
  *   K1(u) Phi_b sigma_s f_p(dot(w_b, -w)) Tr_b(s_b) Tr(s_r) / sin(theta)
- * with Tr_b = exp(-sigma_t s_b) for long beams and exp(-sigma_t s_b) / avg_c exp(-sigma_t,c
- * s_b) for short beams (the probability that spectral-MIS free flight passed s_b; 1 for
- * grey media). max_bounces counts events as the path tracer does: beams after k events
+ * with Tr_b = exp(-sigma_t s_b) for long beams and exp(-sigma_t s_b) / beam_reach for short
+ * beams (the probability, in spectral-MIS form over the whole light path, that its
+ * hero-channel free flight passed s_b; 1 for grey media). max_bounces counts events as the path tracer does: beams after k events
  * are used by camera paths with s specular events when k + 1 + s <= max_bounces.
  * Time: opl = beam opl0 + eta_b s_b + camera opl to the segment + eta s_r; the
  * contribution arrives at t = opl / c (plus a sampled scattering delay at the camera
@@ -251,12 +251,10 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     /* light travels along the beam and leaves towards the camera */
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
     rgb tr_b = medium_transmittance(m, h->s_b);
-    if (!c->long_beams) {
-        double p_reach = rgb_avg(tr_b);
-        if (!(p_reach > 0))
-            return;
-        tr_b = rgb_scale(tr_b, 1.0 / p_reach);
-    }
+    double p_reach = beam_reach(b, tr_b, c->long_beams);
+    if (!(p_reach > 0))
+        return;
+    tr_b = rgb_scale(tr_b, 1.0 / p_reach);
     rgb tr_r = medium_transmittance(m, h->s_r);
     double k1 = 0.5 / c->R;
     rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
@@ -322,24 +320,20 @@ static void visit_beam2d(void *ctx, const struct beam_hit *h)
     if (c->footprint_exact) {
         double pdf, x = chord_sample(m->sigma_t, cs, len, rng_uniform(c->r), &pdf);
         rgb tr = medium_transmittance(m, sb_a + a + (1.0 + cs) * x);
-        if (!c->long_beams) {
-            double p_reach = rgb_avg(medium_transmittance(m, sb_a + x * cs));
-            if (!(p_reach > 0))
-                return;
-            tr = rgb_scale(tr, 1.0 / p_reach);
-        }
+        double p_reach = beam_reach(b, medium_transmittance(m, sb_a + x * cs), c->long_beams);
+        if (!(p_reach > 0))
+            return;
+        tr = rgb_scale(tr, 1.0 / p_reach);
         rgb v = rgb_mul(base, rgb_scale(tr, 1.0 / pdf));
         double opl = opl_a + (opl_b - opl_a) * (len > 0 ? x / len : 0.5);
         deposit_kernel(c, opl + units_ns_to_opl(delay), v, b->light);
         return;
     }
     rgb integral = chord_integral(m->sigma_t, cs, sb_a, a, len);
-    if (!c->long_beams) {
-        double p_reach = rgb_avg(medium_transmittance(m, 0.5 * (sb_a + sb_b)));
-        if (!(p_reach > 0))
-            return;
-        integral = rgb_scale(integral, 1.0 / p_reach);
-    }
+    double p_reach = beam_reach(b, medium_transmittance(m, 0.5 * (sb_a + sb_b)), c->long_beams);
+    if (!(p_reach > 0))
+        return;
+    integral = rgb_scale(integral, 1.0 / p_reach);
     rgb v = rgb_mul(base, integral);
     if (!rgb_is_finite(v) || rgb_is_black(v))
         return;

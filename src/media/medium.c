@@ -59,34 +59,6 @@ double medium_distance_pdf(const struct medium *m, double t)
     return rgb_avg(rgb_mul(m->sigma_t, tr));
 }
 
-void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct medium_sample *out)
-{
-    double u_channel = rng_uniform(r), u = rng_uniform(r);
-    /* A medium that does not scatter only attenuates: no event to sample. */
-    if (rgb_max(m->sigma_s) <= 0.0) {
-        out->scattered = 0;
-        out->t = tmax;
-        out->weight = medium_transmittance(m, tmax);
-        return;
-    }
-    int c = (int)(u_channel * 3.0);
-    double sigma = rgb_channel(m->sigma_t, c > 2 ? 2 : c);
-    double t = sigma > 0 ? -log1p(-u) / sigma : INFINITY;
-    if (t < tmax) {
-        rgb tr = medium_transmittance(m, t);
-        double pdf = rgb_avg(rgb_mul(m->sigma_t, tr));
-        out->scattered = 1;
-        out->t = t;
-        out->weight = pdf > 0 ? rgb_scale(rgb_mul(tr, m->sigma_s), 1.0 / pdf) : rgb_gray(0);
-        return;
-    }
-    rgb tr = medium_transmittance(m, tmax);
-    double p_pass = rgb_avg(tr);
-    out->scattered = 0;
-    out->t = tmax;
-    out->weight = p_pass > 0 ? rgb_scale(tr, 1.0 / p_pass) : rgb_gray(0);
-}
-
 void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
                                  struct medium_sample_spectral *out)
 {

@@ -1,9 +1,9 @@
 /* medium.h - homogeneous participating media with RGB coefficients, phase functions
  * (isotropic, Henyey-Greenstein) and optional scattering delays.
  *
- * Free-flight sampling with chromatic coefficients picks a colour channel uniformly and
- * samples the distance from its sigma_t; the pdf is the average over channels (one-sample
- * spectral MIS), so weights stay bounded. Units: coefficients per metre, distances metres. */
+ * Free-flight sampling with chromatic coefficients follows one hero colour channel per
+ * path and combines the channels' samplers over the whole path (spectral MIS,
+ * media/spectral.h), so weights stay bounded. Units: coefficients per metre, distances metres. */
 #ifndef PTPB_MEDIA_MEDIUM_H
 #define PTPB_MEDIA_MEDIUM_H
 
@@ -40,15 +40,6 @@ double phase_eval(const struct phase *p, double cos_theta);
  * returns the direction, *pdf = phase_eval (the sampling is exact). */
 vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf);
 
-/* Outcome of free-flight sampling along a segment of length tmax (may be INFINITY). */
-struct medium_sample {
-    int scattered;  /* 1: a scattering event at distance t < tmax */
-    double t;       /* distance travelled (t < tmax if scattered, else tmax) */
-    rgb weight;     /* tr(t) * sigma_s / pdf(t) if scattered, else tr(tmax) / P(pass) */
-};
-
-void medium_sample_distance(const struct medium *m, double tmax, rng *r, struct medium_sample *out);
-
 /* Free flight driven by one colour channel (the path's hero channel, chosen once per
  * path), reporting per channel the value f (tr * sigma_s at a scattering event, tr when
  * passing) and the pdf each channel would have given the same outcome. A path that
@@ -62,7 +53,8 @@ struct medium_sample_spectral {
 };
 void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
                                  struct medium_sample_spectral *out);
-/* Density of a scattering event at distance t under medium_sample_distance (per metre). */
+/* Density of a scattering event at distance t averaged over the three channels' free
+ * flights (per metre): the hero-channel sampler's density with the hero uniform. */
 double medium_distance_pdf(const struct medium *m, double t);
 /* Transmittance over distance d. */
 rgb medium_transmittance(const struct medium *m, double d);

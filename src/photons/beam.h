@@ -24,7 +24,11 @@ struct medium;
 struct beam {
     vec3 o, d;       /* origin, unit direction of travel */
     double length;   /* metres: to the sampled scattering vertex (short) or surface (long) */
-    rgb phi;         /* flux entering the segment, W (already divided by the path count) */
+    rgb phi;         /* flux entering the segment, W (already divided by the path count);
+                        short beams: the path's thr (media/spectral.h), long beams and
+                        points: its weight beta */
+    rgb dpdf;        /* short beams: the path's per-channel free-flight pdf product at o
+                        (spectral MIS over the whole light path); else 1 */
     double opl0;     /* optical path length from emission to o, metres (delays included) */
     double eta;      /* index of refraction of the segment's region (time of flight) */
     int medium;      /* index into the scene media */
@@ -48,6 +52,15 @@ struct beam *beam_arena_push(struct beam_arena *a);
 ptpb_status beam_arena_append(struct beam_arena *dst, const struct beam_arena *src);
 /* Bytes held by the block (capacity, not count). */
 static inline size_t beam_arena_bytes(const struct beam_arena *a) { return a->cap * sizeof(struct beam); }
+
+/* What a beam's phi is divided by at distance s_b along it, where the transmittance is
+ * tr: 1 for long beams (phi tr is the flux there); for short beams avg(dpdf tr), the
+ * probability that the light path's hero-channel flight passed s_b, in spectral-MIS
+ * form (grey media: tr). */
+static inline double beam_reach(const struct beam *b, rgb tr, int long_beams)
+{
+    return long_beams ? 1.0 : rgb_avg(rgb_mul(b->dpdf, tr));
+}
 
 /* Transmittance below which a beam or camera segment is cut in an unbounded medium. */
 #define BEAM_TR_CUTOFF 1e-4

@@ -5,7 +5,8 @@
  * area lights from a uniform point by area in a cosine-weighted direction of the front
  * side. Flux = emitted radiance or intensity / (pdfs * pmf * M): exactly power / (pmf M)
  * for point and area lights.
- * Walk (Eq. 12): free flight in media (medium_sample_distance, spectral MIS), exact phase
+ * Walk (Eq. 12): free flight in media driven by one hero channel per path with spectral
+ * MIS over the whole path (media/spectral.h, as the path tracer), exact phase
  * sampling, BSDF sampling with the adjoint weight (bsdf weight / radiance_scale: photons
  * carry flux, not radiance), null boundaries switch regions, Russian roulette after
  * rr_depth events on the throughput. Every segment through a scattering medium becomes a
@@ -33,6 +34,7 @@
 #include "core/status.h"
 #include "core/units.h"
 #include "integrators/transport.h"
+#include "media/spectral.h"
 #include "scene/scene.h"
 
 #define CHUNK_PATHS 512
@@ -42,7 +44,7 @@ struct walk {
     vec3 o, d;
     struct region reg;
     rgb phi0;      /* flux at emission */
-    rgb beta;      /* throughput since emission */
+    struct spectral_throughput tp; /* throughput since emission (spectral MIS over the path) */
     double opl;    /* metres from emission to o */
     int events;
     int light;
@@ -171,7 +173,7 @@ static int emit(struct tracer *t, struct walk *w)
         return 0;
     w->reg.medium = l->medium;
     w->reg.eta = region_medium_eta(s, l->medium);
-    w->beta = rgb_gray(1.0);
+    spectral_init(&w->tp, rng_uniform(t->r));
     w->opl = 0.0;
     w->events = 0;
     w->light = li;
@@ -193,7 +195,15 @@ static void store(struct tracer *t, const struct walk *w, double length)
     b->o = w->o;
     b->d = w->d;
     b->length = length;
-    b->phi = rgb_mul(w->phi0, w->beta);
+    /* a short beam's flight ends at query time (spectral_value at s_b): keep thr and dpdf;
+     * long beams and points carry the path weight */
+    if (length > 0 && !t->pt->set.long_beams) {
+        b->phi = rgb_mul(w->phi0, w->tp.thr);
+        b->dpdf = w->tp.dpdf;
+    } else {
+        b->phi = rgb_mul(w->phi0, w->tp.beta);
+        b->dpdf = rgb_gray(1.0);
+    }
     b->opl0 = w->opl;
     b->eta = w->reg.eta;
     b->medium = w->reg.medium;
@@ -205,10 +215,10 @@ static int russian_roulette(struct tracer *t, struct walk *w)
 {
     if (w->events < t->pt->set.rr_depth)
         return 1;
-    double q = fmin(0.95, rgb_max(w->beta));
+    double q = fmin(0.95, rgb_max(w->tp.beta));
     if (rng_uniform(t->r) >= q)
         return 0;
-    w->beta = rgb_scale(w->beta, 1.0 / q);
+    spectral_scale(&w->tp, rgb_gray(1.0 / q));
     return 1;
 }
 
@@ -219,8 +229,8 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     const struct medium *m = &t->s->media[w->reg.medium];
     int hit = isfinite(t_surf);
     if (!(rgb_max(m->sigma_s) > 0)) {
-        w->beta = rgb_mul(w->beta, medium_transmittance(m, t_surf));
-        return hit && !rgb_is_black(w->beta) ? 0 : -1;
+        spectral_scale(&w->tp, medium_transmittance(m, t_surf));
+        return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
     }
     double t_end = hit ? t_surf : beam_cut_distance(m, w->reg.eta, w->opl, t->pt->t_limit_ns[w->light]);
     int can_scatter = w->events < t->last_event;
@@ -228,17 +238,17 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     if (t->pt->set.long_beams && !points) {
         store(t, w, t_end);
         if (!can_scatter) {
-            w->beta = rgb_mul(w->beta, medium_transmittance(m, t_surf));
-            return hit && !rgb_is_black(w->beta) ? 0 : -1;
+            spectral_scale(&w->tp, medium_transmittance(m, t_surf));
+            return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
         }
     }
-    struct medium_sample ms;
-    medium_sample_distance(m, t_end, t->r, &ms);
+    struct medium_sample_spectral ms;
+    medium_sample_distance_hero(m, t_end, w->tp.hero, rng_uniform(t->r), &ms);
     if (!t->pt->set.long_beams && !points)
         store(t, w, ms.scattered ? ms.t : t_end);
-    w->beta = rgb_mul(w->beta, ms.weight);
+    spectral_flight(&w->tp, ms.f, ms.pdf);
     if (!ms.scattered)
-        return hit && !rgb_is_black(w->beta) ? 0 : -1;
+        return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
     w->opl += w->reg.eta * ms.t + units_ns_to_opl(medium_sample_delay_ns(m, t->r));
     w->o = v3_madd(w->o, w->d, ms.t);
     if (points)
@@ -264,7 +274,7 @@ static void store_photon(struct tracer *t, const struct walk *w, const struct hi
     p->p = h->p;
     p->n = h->n;
     p->wi = v3_neg(w->d);
-    p->phi = rgb_mul(w->phi0, w->beta);
+    p->phi = rgb_mul(w->phi0, w->tp.beta);
     p->opl0 = w->opl;
     p->light = w->light;
     p->events = w->events;
@@ -286,14 +296,14 @@ static int surface_vertex(struct tracer *t, struct walk *w, const struct hit *h)
     struct bsdf_sample bs;
     if (!bsdf_sample(b, h->n, v3_neg(w->d), rng_uniform(t->r), rng_uniform(t->r), &bs))
         return 0;
-    w->beta = rgb_mul(w->beta, rgb_scale(bs.weight, 1.0 / bs.radiance_scale));
+    spectral_scale(&w->tp, rgb_scale(bs.weight, 1.0 / bs.radiance_scale));
     if (bs.transmit)
         region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &w->reg);
     w->o = offset_origin(h->p, h->n, bs.wi);
     w->d = bs.wi;
     if (b->type != BSDF_NULL && !russian_roulette(t, w))
         return 0;
-    return !rgb_is_black(w->beta);
+    return !rgb_is_black(w->tp.beta);
 }
 
 static void trace_path(struct tracer *t)
