@@ -4,12 +4,13 @@
  * - film_deposit_box (temporal box kernel) against point deposits, for every profile;
  * - the arenas (beams, BVH) do not grow with the iterations for a fixed photon count;
  * - the same image whatever the thread count;
- * - single scattering in an infinite homogeneous chromatic medium lit by a pulsed point
- *   light (the scene of test_single_scatter.c, max_bounces 1), warped and unwarped, eta 1
- *   and 1.33, short and long beams: the estimate summed over pixels per time bin and over
- *   time per pixel agrees with a closed-form quadrature reference within 5 standard errors
- *   (across independent runs) plus the quadrature error plus the kernel bias. The kernel
- *   bias grows as R^2; it is measured from renders at 4 R (bias(R) = bias(4R) / 16) and
+ * - single scattering in an infinite homogeneous chromatic medium lit by a point light
+ *   (the scene of test_single_scatter.c, max_bounces 1): pulse, continuous and Gaussian
+ *   emission, warped and unwarped, eta 1 and 1.33, short and long beams: the estimate
+ *   summed over pixels per time bin and over time per pixel agrees with a closed-form
+ *   quadrature reference within 5 standard errors (of those sums, formed per run, across
+ *   independent runs) plus the quadrature error plus the kernel bias. The kernel bias
+ *   grows as R^2; it is measured from renders at 4 R (bias(R) = bias(4R) / 16) and
  *   reported. Bins that only a handful of beams reach in every run (the far tail of the
  *   unwarped profile) get an absolute floor of 1e-4 of the brightest bin.
  * - the same for photon_points (point x beam 2D over photon points, histogram and
