@@ -9,11 +9,12 @@ usage (run with /usr/bin/python3: it needs numpy):
 
 Meshes (metres; binary little-endian PLY; counter-clockwise = outward normal, which is
 ptpb's cross(v1 - v0, v2 - v0) front side; all are generated here, license: ptpb's):
-  pumpkin       jack-o'-lantern: ribbed, flattened shell 2 cm thick (outer and inner
-                surfaces on one (theta, phi) grid), eyes, nose and a toothed grin cut
-                through it (hole cells removed, boundary vertices snapped to the cut
-                polygons, side walls joining outer and inner rims), and a stem; centred on
-                the y axis, resting on y = 0, face towards +z; the shell's centre is
+  pumpkin       jack-o'-lantern: ribbed, flattened shell (the inner surface is the outer
+                one scaled by 0.82: 3 cm thick at the sides, 1.6 cm at the poles; both
+                on one (theta, phi) grid), eyes, nose and a toothed grin cut through it
+                (hole cells removed, boundary vertices snapped to the cut polygons,
+                side walls joining outer and inner rims), and a stem; centred on the
+                y axis, resting on y = 0, face towards +z; the shell's centre is
                 at (0, 0.111, 0), 0.17 m radius, 0.25 m tall with the stem.
   figurine      soccer player kicking (towards +z), an SDF union (smooth min) of spheres
                 and capsules, polygonised by marching tetrahedra (Kuhn split of a cubic
@@ -425,7 +426,7 @@ def cross(a, b):
 
 # ---------------------------------------------------------------- pumpkin
 
-PUMPKIN = {"radius": 0.17, "flatten": 0.74, "ribs": 10, "rib_depth": 0.07, "shell": 0.88,
+PUMPKIN = {"radius": 0.17, "flatten": 0.74, "ribs": 10, "rib_depth": 0.07, "shell": 0.82,
            "n_phi": 120, "n_theta": 64}
 
 # Cut-outs in (u, v) degrees: u = azimuth from the front (+z), positive towards +x;
