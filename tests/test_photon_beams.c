@@ -589,11 +589,11 @@ static const char *spot_light =
 
 /* points: photon_points (100 000 light paths, R = 2 cm, histogram) instead
  * of the beams. */
-static void test_against_path_tracer(int quick, const char *light, int long_beams, int spp_iter, int pt_spp,
+static void test_against_path_tracer(const char *light, int long_beams, int spp_iter, int pt_spp,
                                      int points)
 {
     char json[4096], integ[512];
-    int runs = quick ? 4 : 6;
+    int runs = 6;
     if (points)
         snprintf(integ, sizeof integ,
                  "{\"type\": \"photon_points\", \"max_bounces\": 3, \"iterations\": 8,"
@@ -607,7 +607,7 @@ static void test_against_path_tracer(int quick, const char *light, int long_beam
     snprintf(json, sizeof json, glass_fmt, light, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
     snprintf(json, sizeof json, glass_fmt, light, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
-             quick ? pt_spp / 4 : pt_spp);
+             pt_spp);
     ptpb_scene *sp = phys_load(json, NULL, 0);
     struct phys_stats a, b;
     double t0 = render_now_seconds();
@@ -718,7 +718,7 @@ static const char *plane_fmt =
 static void test_surface_photons(int quick, int unwarp)
 {
     char json[4096];
-    int runs = quick ? 4 : 8;
+    int runs = 8; /* few runs give unreliable standard errors (t with runs - 1 degrees of freedom) */
     snprintf(json, sizeof json, plane_fmt, quick ? 50000 : 100000, unwarp ? "true" : "false");
     ptpb_scene *s = phys_load(json, NULL, 0);
     struct phys_stats st;
@@ -821,9 +821,9 @@ int main(void)
     test_convergence(quick);
     test_surface_photons(quick, 0);
     test_surface_photons(quick, 1);
-    test_against_path_tracer(quick, area_light, 0, 64, 8192, 0);
-    test_against_path_tracer(quick, spot_light, 1, 8, 4096, 0);
-    test_against_path_tracer(quick, area_light, 0, 64, 8192, 1);
+    test_against_path_tracer(area_light, 0, 64, 8192, 0);
+    test_against_path_tracer(spot_light, 1, 8, 4096, 0);
+    test_against_path_tracer(area_light, 0, 64, 8192, 1);
     struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
