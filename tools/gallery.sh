@@ -50,9 +50,9 @@ render cornell_fog      "$TMP/cornell_fog"
 render cornell_spheres  "$TMP/cornell_spheres"  --set 'camera.resolution=[128,128]' --set integrator.iterations=4
 render cornell_spheres  "$TMP/cornell_spheres_unwarped" --set 'camera.resolution=[128,128]' --set integrator.iterations=4 --set transient.unwarp=true
 render mirrors          "$TMP/mirrors"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 1.5
-render pumpkin          "$TMP/pumpkin"          --set 'camera.resolution=[160,120]' --set renderer.spp=128 --exposure 2
+render pumpkin          "$TMP/pumpkin"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 2
 render soccer           "$TMP/soccer"           --set 'camera.resolution=[240,180]' --set integrator.iterations=16 --set integrator.photons_per_iteration=50000
-render juice            "$TMP/juice"            --set 'camera.resolution=[160,120]' --set integrator.iterations=4 --set integrator.photons_per_iteration=100000
+render juice            "$TMP/juice"            --set 'camera.resolution=[160,120]' --set integrator.iterations=8 --set integrator.photons_per_iteration=400000
 
 # ---- conversions into docs/gallery ----
 # still NAME B1 B2 B3 B4: steady image and a strip of four frames (bin numbers)
@@ -69,10 +69,10 @@ movie() {
 
 still cornell_fog       6 12 22 31
 still cornell_spheres  32 38 42 50
-still mirrors          15 32 52 72
+still mirrors          12 16 20 28
 still pumpkin           0  4 12 25
 still soccer            3  8 13 18
-still juice             1  3  6 12
+still juice             4  6  8 12
 
 movie cornell_fog      192 12 50
 movie cornell_spheres  192 12 50
