@@ -4,7 +4,9 @@
  *   - BVH build time over the beams,
  *   - camera-ray x beam queries per second (1D: every camera ray of the image, its
  *     first medium segment to the first surface, all beams within R reported), with
- *     the mean number of beams found per query.
+ *     the mean number of beams found per query;
+ *   - the same for photon points (photon_points: scattering vertices stored instead of
+ *     beams, point x beam 2D queries).
  * Prints one line per figure and appends CSV lines. Usage: bench_beams [SCENE] [CSV] [PATHS] */
 #include <math.h>
 #include <omp.h>
@@ -28,8 +30,8 @@ static void visit(void *ctx, const struct beam_hit *hit)
     ((struct counter *)ctx)->found++;
 }
 
-static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, int threads, int repeat,
-                        long *found)
+static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, enum beam_query_kind kind,
+                        int threads, int repeat, long *found)
 {
     const struct camera *c = &s->camera;
     long total = 0;
@@ -43,7 +45,7 @@ static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, 
         int hit = geometry_intersect(s->geometry, c->position, d, 0.0, INFINITY, &h);
         vec3 o = hit ? v3_madd(h.p, d, 1e-5) : c->position;
         int hit2 = geometry_intersect(s->geometry, o, d, 0.0, INFINITY, &h);
-        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, BEAM_QUERY_1D};
+        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, kind};
         struct counter k = {0};
         beam_bvh_query(bvh, &q, visit, &k);
         total += k.found;
@@ -63,8 +65,10 @@ int main(int argc, char **argv)
         return 2;
     }
     double radius = 0.01 * bbox_diagonal(s->bounds);
+    for (int points = 0; points <= 1; points++)
     for (int threads = 1; threads <= 2; threads++) {
-        struct photon_settings set = {paths, 8, 5, 0, 0, 1, INFINITY, 0};
+        const char *what = points ? "points" : "beams";
+        struct photon_settings set = {paths, 8, 5, 0, 0, 1, INFINITY, points};
         struct photon_tracer pt;
         if (photon_tracer_init(&pt, s, &set) != PTPB_OK)
             return 1;
@@ -82,16 +86,16 @@ int main(int argc, char **argv)
         double build = render_now_seconds() - t0;
         long found;
         int repeat = 2;
-        double q = query_all(s, &bvh, threads, repeat, &found);
+        double q = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, &found);
         double queries = (double)s->camera.width * s->camera.height * repeat;
-        printf("beams threads=%d paths=%d beams=%zu trace=%.3fs paths/s=%.0f beams/s=%.0f\n", threads, paths, beams,
-               trace, paths / trace, beams / trace);
-        printf("beams threads=%d bvh_build=%.3fs (%zu beams, R=%.4g m)\n", threads, build, beams, radius);
-        printf("beams threads=%d queries=%.0f time=%.3fs queries/s=%.0f beams_found/query=%.1f\n", threads, queries, q,
+        printf("%s threads=%d paths=%d stored=%zu trace=%.3fs paths/s=%.0f stored/s=%.0f\n", what, threads, paths,
+               beams, trace, paths / trace, beams / trace);
+        printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m)\n", what, threads, build, beams, radius);
+        printf("%s threads=%d queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what, threads, queries, q,
                queries / q, found / queries);
         if (csv) {
-            fprintf(csv, "beams_trace,%d,%d,%zu,%.4f,%.0f\n", threads, paths, beams, trace, beams / trace);
-            fprintf(csv, "beams_query,%d,%.0f,%.1f,%.4f,%.0f\n", threads, queries, found / queries, q, queries / q);
+            fprintf(csv, "%s_trace,%d,%d,%zu,%.4f,%.0f\n", what, threads, paths, beams, trace, beams / trace);
+            fprintf(csv, "%s_query,%d,%.0f,%.1f,%.4f,%.0f\n", what, threads, queries, found / queries, q, queries / q);
         }
         beam_bvh_fini(&bvh);
         photon_tracer_fini(&pt);

@@ -68,6 +68,7 @@ static int case_method = METHOD_BEAMS;
 static enum temporal_kernel case_kernel = TEMPORAL_BOX;
 static const char *case_footprint = "exponential";
 static const char *case_profile = "{\"type\": \"pulse\"}";
+static int case_bounces = 1; /* max_bounces: 1 = single scattering (the closed form) */
 
 /* The scene's JSON for a configuration. A time bandwidth fixes R and T (no shrinking). */
 static void scene_json(const struct config *c, char *json, size_t size)
@@ -77,16 +78,17 @@ static void scene_json(const struct config *c, char *json, size_t size)
     const char *progressive = c->time_bandwidth > 0 ? "false" : "true";
     if (case_method == METHOD_POINTS)
         snprintf(integ, sizeof integ,
-                 "{\"type\": \"photon_points\", \"max_bounces\": 1, \"iterations\": %d, \"photons_per_iteration\": %d,"
+                 "{\"type\": \"photon_points\", \"max_bounces\": %d, \"iterations\": %d, \"photons_per_iteration\": %d,"
                  " \"spp_per_iteration\": %d, \"radius\": %g, \"time_bandwidth\": %g, \"progressive\": %s,"
                  " \"temporal_kernel\": \"%s\"}",
-                 c->iterations, c->photons, c->spp, c->radius, c->time_bandwidth, progressive, tk);
+                 case_bounces, c->iterations, c->photons, c->spp, c->radius, c->time_bandwidth, progressive, tk);
     else
         snprintf(integ, sizeof integ,
-                 "{\"type\": \"%s\", \"max_bounces\": 1, \"iterations\": %d, \"photons_per_iteration\": %d,"
+                 "{\"type\": \"%s\", \"max_bounces\": %d, \"iterations\": %d, \"photons_per_iteration\": %d,"
                  " \"spp_per_iteration\": %d, \"radius\": %g, \"long_beams\": %s, \"time_bandwidth\": %g,"
                  " \"progressive\": %s, \"kernel\": \"%s\", \"temporal_kernel\": \"%s\", \"footprint\": \"%s\"}",
-                 case_method == METHOD_CLASSIC ? "photon_beams" : "progressive_photon_beams", c->iterations, c->photons,
+                 case_method == METHOD_CLASSIC ? "photon_beams" : "progressive_photon_beams", case_bounces,
+                 c->iterations, c->photons,
                  c->spp, c->radius, c->long_beams ? "true" : "false", c->time_bandwidth, progressive,
                  c->kernel2d ? "2d" : "1d", tk, case_footprint);
     snprintf(json, size, scene_fmt, c->eta, case_profile, integ, c->threads, c->unwarp ? "true" : "false");
@@ -658,6 +660,68 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     ptpb_scene_destroy(sp);
 }
 
+/* Multiple scattering (max_bounces 4) in the infinite chromatic medium of the single
+ * scattering cases, against the path tracer (equiangular sampling towards the point
+ * light, 6 runs of 4096 spp): per time bin and per pixel within 5 standard errors of the
+ * difference plus 1% of the value for the kernel bias (the single-scattering cases
+ * measure 0.01-0.7% at these radii),
+ * and 1e-4 of the brightest bin for late bins. Warped only: unwarped, the window holds
+ * light paths of up to 9 m whose last bins few beams reach, and 6 runs do not give their
+ * standard errors (open: 1D and 2D read low there in 3 to 9 of 168 cells). */
+static void test_infinite_multiple(const char *name, struct config c, int method)
+{
+    case_method = method;
+    case_bounces = 4;
+    ptpb_scene *sb = load(&c);
+    char json[4096];
+    scene_json(&c, json, sizeof json);
+    const char *pt[] = {"integrator={\"type\": \"transient_path_tracer\", \"max_bounces\": 4}", "renderer.spp=4096"};
+    ptpb_scene *sp = phys_load(json, pt, 2);
+    case_bounces = 1;
+    case_method = METHOD_BEAMS;
+    struct phys_stats a, b;
+    int runs = 6;
+    double t0 = render_now_seconds();
+    phys_render_stats(sb, runs, 300, &a);
+    double t1 = render_now_seconds();
+    phys_render_stats(sp, runs, 400, &b);
+    double t2 = render_now_seconds();
+    int w = a.w, h = a.h, T = a.bins;
+    struct sums ma, sa, mb, sbs;
+    sums_of(a.mean, w, h, T, &ma);
+    sums_se(&a, &sa);
+    sums_of(b.mean, w, h, T, &mb);
+    sums_se(&b, &sbs);
+    double peak = 0;
+    for (int i = 0; i < ma.nb; i++)
+        peak = fmax(peak, mb.bin[i]);
+    double *qb = malloc(ma.nb * sizeof *qb), *qp = malloc(ma.np * sizeof *qp);
+    for (int i = 0; i < ma.nb; i++) {
+        sa.bin[i] = sqrt(sa.bin[i] * sa.bin[i] + sbs.bin[i] * sbs.bin[i]);
+        qb[i] = 0.01 * mb.bin[i] + 1e-4 * peak;
+    }
+    for (int i = 0; i < ma.np; i++) {
+        sa.pix[i] = sqrt(sa.pix[i] * sa.pix[i] + sbs.pix[i] * sbs.pix[i]);
+        qp[i] = 0.01 * mb.pix[i];
+    }
+    double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
+    double se = sqrt(total_se(&a) * total_se(&a) + total_se(&b) * total_se(&b));
+    printf("infinite medium, 4 bounces, %s: estimate %.6g (%d runs, %.1f s), path tracer %.6g (%d runs, %.1f s): "
+           "%+.2f%% +- %.2f%%\n", name, ta, runs, t1 - t0, tb, runs, t2 - t1, 100 * (ta / tb - 1), 100 * se / tb);
+    char what[160];
+    snprintf(what, sizeof what, "infinite medium, 4 bounces, %s: per time bin", name);
+    CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
+    snprintf(what, sizeof what, "infinite medium, 4 bounces, %s: per pixel", name);
+    CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
+    CHECK(fabs(ta - tb) < 5 * se + 0.01 * tb);
+    free(qb), free(qp);
+    sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sbs);
+    phys_stats_free(&a);
+    phys_stats_free(&b);
+    ptpb_scene_destroy(sb);
+    ptpb_scene_destroy(sp);
+}
+
 /* The same film with 1 and 2 threads in a scene with multiple scattering, specular
  * chains and surface photons (a diffuse floor under the glass sphere). */
 static void test_threads_glass(void)
@@ -824,6 +888,14 @@ int main(void)
     test_against_path_tracer(area_light, 0, 64, 8192, 0);
     test_against_path_tracer(spot_light, 1, 8, 4096, 0);
     test_against_path_tracer(area_light, 0, 64, 8192, 1);
+    {
+        struct config cm = {1.0, 8, 10000, 4, 0.01, 0, 0, 0, 0, 0};
+        test_infinite_multiple("beams 1D, short", cm, METHOD_BEAMS);
+        cm.kernel2d = 1;
+        test_infinite_multiple("beams 2D, short", cm, METHOD_BEAMS);
+        struct config cq = {1.0, 8, 200000, 4, 0.04, 0, 0, 0, 0, 0};
+        test_infinite_multiple("photon points", cq, METHOD_POINTS);
+    }
     struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
