@@ -666,8 +666,10 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
  * difference plus 1% of the value for the kernel bias (the single-scattering cases
  * measure 0.01-0.7% at these radii),
  * and 1e-4 of the brightest bin for late bins. Warped only: unwarped, the window holds
- * light paths of up to 9 m whose last bins few beams reach, and 6 runs do not give their
- * standard errors (open: 1D and 2D read low there in 3 to 9 of 168 cells). */
+ * light paths of up to 9 m whose last bins few beams reach; there 6 runs of 8 iterations
+ * are right-skewed (a few cells read low by more than 5 of their estimated standard
+ * errors), while one render of 128 iterations agrees with the path tracer in the last
+ * bins to 0.88-1.03 per group of 5 bins (grey medium), i.e. noise, not bias. */
 static void test_infinite_multiple(const char *name, struct config c, int method)
 {
     case_method = method;
