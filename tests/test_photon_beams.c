@@ -781,12 +781,13 @@ static const char *plane_fmt =
     " \"transient\": {\"t_min\": 2, \"t_max\": 16, \"bins\": 56, \"unwarp\": %s}}";
 
 
-static void test_surface_photons(int quick, int unwarp)
+static void test_surface_photons(int quick, int unwarp, int box)
 {
     char json[4096];
     int runs = 8; /* few runs give unreliable standard errors (t with runs - 1 degrees of freedom) */
     snprintf(json, sizeof json, plane_fmt, quick ? 50000 : 100000, unwarp ? "true" : "false");
-    ptpb_scene *s = phys_load(json, NULL, 0);
+    const char *box_kernel[] = {"integrator.surface_kernel=\"box\""};
+    ptpb_scene *s = phys_load(json, box_kernel, box ? 1 : 0);
     struct phys_stats st;
     double t0 = render_now_seconds();
     phys_render_stats(s, runs, 300, &st);
@@ -813,8 +814,9 @@ static void test_surface_photons(int quick, int unwarp)
     for (int i = 0; i < m.np; i++)
         q.pix[i] += 0.005 * r.pix[i];
     double tm = total(m.bin, m.nb), tr = total(r.bin, m.nb);
-    printf("surface photons, plane, %s: %d runs in %.1f s; image total %.6g vs reference %.6g (%+.2f%%)\n",
-           unwarp ? "unwarped" : "warped", runs, t1 - t0, tm, tr, 100 * (tm / tr - 1));
+    printf("surface photons (%s kernel), plane, %s: %d runs in %.1f s; image total %.6g vs reference %.6g "
+           "(%+.2f%%)\n", box ? "box" : "epanechnikov", unwarp ? "unwarped" : "warped", runs, t1 - t0, tm, tr,
+           100 * (tm / tr - 1));
     char what[128];
     snprintf(what, sizeof what, "surface photons, %s: per time bin", unwarp ? "unwarped" : "warped");
     CHECK(phys_compare(what, m.bin, se.bin, r.bin, q.bin, m.nb, 5.0, NULL) == 0);
@@ -885,8 +887,9 @@ int main(void)
     test_timeout();
     test_threads_glass();
     test_convergence(quick);
-    test_surface_photons(quick, 0);
-    test_surface_photons(quick, 1);
+    test_surface_photons(quick, 0, 0);
+    test_surface_photons(quick, 1, 0);
+    test_surface_photons(quick, 0, 1);
     test_against_path_tracer(area_light, 0, 64, 8192, 0);
     test_against_path_tracer(spot_light, 1, 8, 4096, 0);
     test_against_path_tracer(area_light, 0, 64, 8192, 1);

@@ -25,6 +25,7 @@
  *   surface_photons        bool        true    photons on diffuse surfaces, gathered where a
  *                                              camera path ends (2D kernel 1/(pi R_s^2))
  *   surface_radius         metres > 0  radius  R_s,1 (shrinks with beta_R / 2)
+ *   surface_kernel         string      "epanechnikov"  surface photons' 2D kernel, or "box"
  *
  * Algorithm (Eq. 19-20): every iteration i traces M light paths into beams (photons/),
  * builds a BVH over them with radius R_i, and renders spp_per_iteration camera samples per
@@ -93,16 +94,17 @@ struct pb_settings {
     enum pb_kernel kernel;
     int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
     enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
+    int surface_smooth;           /* surface photons: 2D Epanechnikov kernel (else box) */
 };
 
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
                                    "long_beams", "surface_photons", "surface_radius", "temporal_kernel",
-                                   "footprint", NULL};
+                                   "footprint", "surface_kernel", NULL};
 
 static const char *const point_keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "radius",
                                          "alpha", "time_bandwidth", "beta_t", "progressive", "surface_photons",
-                                         "surface_radius", "temporal_kernel", NULL};
+                                         "surface_radius", "temporal_kernel", "surface_kernel", NULL};
 
 /* The default radius R_1 (metres), from what the camera sees: RADIUS_PIXELS times the
  * footprint of one pixel at the median distance of the first surfaces seen by a 9 x 9
@@ -168,9 +170,13 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
-    const char *tk;
-    if ((st = params_string(&p, "temporal_kernel", "box", &tk)) != PTPB_OK)
+    const char *tk, *sk;
+    if ((st = params_string(&p, "temporal_kernel", "box", &tk)) != PTPB_OK ||
+        (st = params_string(&p, "surface_kernel", "epanechnikov", &sk)) != PTPB_OK)
         return st;
+    o->surface_smooth = strcmp(sk, "epanechnikov") == 0;
+    if (!o->surface_smooth && strcmp(sk, "box") != 0)
+        return params_error(&p, "surface_kernel", "expected \"epanechnikov\" or \"box\", got \"%s\"", sk);
     if (!temporal_kernel_parse(tk, &o->tkernel))
         return params_error(&p, "temporal_kernel", "expected \"box\" or \"epanechnikov\", got \"%s\"", tk);
     if (points)
@@ -204,6 +210,7 @@ struct cam {
     const struct photon_grid *grid; /* surface photons (NULL: none) */
     double R;        /* kernel radius, metres */
     double R_s;      /* surface photon radius, metres */
+    int surface_smooth; /* 2D Epanechnikov surface kernel (else box) */
     double T;        /* temporal kernel half-width, ns (0: histogram) */
     enum temporal_kernel tkernel;
     enum pb_kernel kernel;
@@ -276,14 +283,19 @@ struct gather {
     double opl;
 };
 
-/* Surface photon x point 2D (progressive photon mapping): f_r Phi_p / (pi R_s^2). */
+/* Surface photon x point 2D (progressive photon mapping): f_r Phi_p K_s(d), with the box
+ * K_s = 1/(pi R_s^2) or the 2D Epanechnikov K_s = 2 (1 - d^2/R_s^2) / (pi R_s^2) (the
+ * default: the same normalisation, but a disc that fades to its rim, so sparse photons
+ * on dim surfaces do not print sharp-edged discs). */
 static void visit_photon(void *ctx, const struct photon *p, double dist2)
 {
     const struct gather *g = ctx;
     rgb f = bsdf_eval(g->b, g->n, g->wo, p->wi);
     if (rgb_is_black(f))
         return;
-    rgb v = rgb_scale(rgb_mul(rgb_mul(g->beta, f), p->phi), 1.0 / (PTPB_PI * g->c->R_s * g->c->R_s));
+    double r2 = g->c->R_s * g->c->R_s;
+    double k = g->c->surface_smooth ? 2.0 * fmax(0.0, 1.0 - dist2 / r2) : 1.0;
+    rgb v = rgb_scale(rgb_mul(rgb_mul(g->beta, f), p->phi), k / (PTPB_PI * r2));
     deposit_kernel(g->c, p->opl0 + (g->c->unwarp ? 0.0 : g->opl), v, p->light);
 }
 
@@ -511,7 +523,7 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, 0.5 * (1.0 - beta_t), 0.0);
     struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
-                       set.time_bandwidth, set.tkernel, set.kernel, set.footprint_exact, set.long_beams, film->unwarp,
+                       set.surface_smooth, set.time_bandwidth, set.tkernel, set.kernel, set.footprint_exact, set.long_beams, film->unwarp,
                        s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set.iterations, "iterations", ctx->progress);
