@@ -182,15 +182,12 @@ static void equiangular_medium(const struct tracer *t, struct path *p, const str
     connect_medium(t, &q, m, x, beta, opl, li, pmf, &ls, w);
 }
 
-static int russian_roulette(const struct tracer *t, struct path *p)
+static int survive(const struct tracer *t, struct path *p)
 {
-    if (p->events < t->rr_depth)
-        return 1;
-    double q = fmin(0.95, rgb_max(p->w.beta));
-    if (rng_uniform(t->r) >= q)
-        return 0;
-    spectral_scale(&p->w, rgb_gray(1.0 / q));
-    return 1;
+    double f = russian_roulette(p->events, t->rr_depth, p->w.beta, t->r);
+    if (f != 1.0)
+        spectral_scale(&p->w, rgb_gray(f));
+    return f > 0;
 }
 
 /* Emission of an area light hit at h, MIS-weighted against light sampling. */
@@ -236,7 +233,7 @@ static int medium_segment(const struct tracer *t, struct path *p, double tmax)
     at.opl = opl_x;
     nee_medium(t, &at, m, seg_o, tmax, ms.t);
     *p = at;
-    if (!russian_roulette(t, p))
+    if (!survive(t, p))
         return -1;
     double pdf;
     vec3 wo = phase_sample(&m->phase, p->d, rng_uniform(t->r), rng_uniform(t->r), &pdf);
@@ -277,7 +274,7 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
         region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &p->reg);
     p->o = offset_origin(h->p, h->n, bs.wi);
     p->d = bs.wi;
-    if (b->type != BSDF_NULL && !russian_roulette(t, p))
+    if (b->type != BSDF_NULL && !survive(t, p))
         return 0;
     return !rgb_is_black(p->w.beta);
 }

@@ -377,17 +377,6 @@ static void visit_point(void *ctx, const struct beam_hit *h)
     deposit_kernel(c, opl, v, b->light);
 }
 
-static int russian_roulette(const struct cam *c, int events, rgb *beta)
-{
-    if (events < c->rr_depth)
-        return 1;
-    double q = fmin(0.95, rgb_max(*beta));
-    if (rng_uniform(c->r) >= q)
-        return 0;
-    *beta = rgb_scale(*beta, 1.0 / q);
-    return 1;
-}
-
 static void trace_camera(const struct cam *c, double u, double v)
 {
     const struct ptpb_scene *s = c->s;
@@ -443,8 +432,12 @@ static void trace_camera(const struct cam *c, double u, double v)
             region_cross(s, sh, v3_dot(bs.wi, h.n) < 0, &reg);
         o = offset_origin(h.p, h.n, bs.wi);
         w = bs.wi;
-        if (b->type != BSDF_NULL && !russian_roulette(c, events, &beta))
-            return;
+        if (b->type != BSDF_NULL) {
+            double f = russian_roulette(events, c->rr_depth, beta, c->r);
+            if (!(f > 0))
+                return;
+            beta = rgb_scale(beta, f);
+        }
         if (rgb_is_black(beta))
             return;
     }

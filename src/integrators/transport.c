@@ -61,3 +61,11 @@ int transport_shadow(const struct ptpb_scene *s, vec3 x, vec3 wi, double dist, s
     *opl = path;
     return !rgb_is_black(t);
 }
+
+double russian_roulette(int events, int rr_depth, rgb beta, rng *r)
+{
+    if (events < rr_depth)
+        return 1.0;
+    double q = fmin(0.95, rgb_max(beta));
+    return rng_uniform(r) < q ? 1.0 / q : 0.0;
+}

@@ -5,6 +5,7 @@
 #ifndef PTPB_INTEGRATORS_TRANSPORT_H
 #define PTPB_INTEGRATORS_TRANSPORT_H
 
+#include "core/rng.h"
 #include "core/spectrum.h"
 #include "core/vec.h"
 
@@ -28,5 +29,10 @@ vec3 offset_origin(vec3 p, vec3 n, vec3 dir);
  * null boundaries (which may switch the region). Returns 0 if an opaque surface blocks. */
 int transport_shadow(const struct ptpb_scene *s, vec3 x, vec3 wi, double dist, struct region r, rgb *tr,
                      double *opl);
+/* Russian roulette for a path (camera or light) after `events` scattering events with
+ * weight beta: before rr_depth events it always survives (factor 1, no random number);
+ * then it survives with q = min(0.95, max channel of beta). Returns the factor 1/q that
+ * the survivor's weight takes, or 0 if the path ends. */
+double russian_roulette(int events, int rr_depth, rgb beta, rng *r);
 
 #endif

@@ -211,15 +211,12 @@ static void store(struct tracer *t, const struct walk *w, double length)
     b->events = w->events;
 }
 
-static int russian_roulette(struct tracer *t, struct walk *w)
+static int survive(struct tracer *t, struct walk *w)
 {
-    if (w->events < t->pt->set.rr_depth)
-        return 1;
-    double q = fmin(0.95, rgb_max(w->tp.beta));
-    if (rng_uniform(t->r) >= q)
-        return 0;
-    spectral_scale(&w->tp, rgb_gray(1.0 / q));
-    return 1;
+    double f = russian_roulette(w->events, t->pt->set.rr_depth, w->tp.beta, t->r);
+    if (f != 1.0)
+        spectral_scale(&w->tp, rgb_gray(f));
+    return f > 0;
 }
 
 /* The medium part of a segment (surface at t_surf, INFINITY if none). Returns 1 if the
@@ -256,7 +253,7 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     if (!can_scatter)
         return -1;
     w->events++;
-    if (!russian_roulette(t, w))
+    if (!survive(t, w))
         return -1;
     double pdf;
     w->d = phase_sample(&m->phase, w->d, rng_uniform(t->r), rng_uniform(t->r), &pdf);
@@ -301,7 +298,7 @@ static int surface_vertex(struct tracer *t, struct walk *w, const struct hit *h)
         region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &w->reg);
     w->o = offset_origin(h->p, h->n, bs.wi);
     w->d = bs.wi;
-    if (b->type != BSDF_NULL && !russian_roulette(t, w))
+    if (b->type != BSDF_NULL && !survive(t, w))
         return 0;
     return !rgb_is_black(w->tp.beta);
 }
