@@ -4,6 +4,7 @@
 #ifndef PTPB_INTEGRATORS_INTEGRATOR_H
 #define PTPB_INTEGRATORS_INTEGRATOR_H
 
+#include "core/rng.h"
 #include "ptpb.h"
 
 struct ptpb_scene;
@@ -30,6 +31,15 @@ struct progress;
 typedef void (*render_tile_fn)(void *user, int x0, int y0, int x1, int y1);
 int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
                  struct progress *prog, double *done, double work_per_pixel);
+
+/* Camera samples k0 .. k1 of every pixel of the film, in tiles (render_tiles): sample k
+ * of pixel p draws from its own stream rng_make(film seed, p, k), whose first two numbers
+ * are the offset (u, v) in the pixel; fn(user, px, py, &stream, u, v) traces it. Each
+ * pixel's sample count grows by k1 - k0, so results do not depend on the thread count.
+ * prog and done as for render_tiles (work: samples). Returns 1 if stopped early. */
+typedef void (*render_sample_fn)(const void *user, int px, int py, rng *r, double u, double v);
+int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
+                   const void *user, struct progress *prog, double *done);
 
 /* Integrators call this after each iteration (1-based) or pass. */
 void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration);

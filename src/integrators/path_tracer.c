@@ -314,39 +314,21 @@ static void trace_sample(const struct tracer *t, double u, double v)
     }
 }
 
-static void render_tile(const struct tracer *base, int x0, int y0, int x1, int y1, int s0, int s1)
+/* One camera sample of pixel (px, py) (render_samples). */
+static void sample(const void *user, int px, int py, rng *r, double u, double v)
 {
-    struct tracer t = *base;
-    for (t.py = y0; t.py < y1; t.py++)
-        for (t.px = x0; t.px < x1; t.px++) {
-            uint64_t pix = (uint64_t)t.py * base->s->camera.width + t.px;
-            for (int k = s0; k < s1; k++) {
-                rng r = rng_make(base->film->seed, pix, (uint64_t)k);
-                t.r = &r;
-                double u = rng_uniform(&r), v = rng_uniform(&r);
-                trace_sample(&t, u, v);
-            }
-            base->film->samples[pix] += (uint32_t)(s1 - s0);
-        }
+    struct tracer t = *(const struct tracer *)user;
+    t.px = px;
+    t.py = py;
+    t.r = r;
+    trace_sample(&t, u, v);
 }
 
 /* One pass: samples [s0, s1) of every pixel, tiles in parallel. Returns 1 if stopped. */
-struct pass {
-    const struct tracer *base;
-    int s0, s1;
-};
-
-static void pass_tile(void *user, int x0, int y0, int x1, int y1)
-{
-    const struct pass *p = user;
-    render_tile(p->base, x0, y0, x1, y1, p->s0, p->s1);
-}
-
 static int render_pass(const struct tracer *base, const struct render_context *ctx, int s0, int s1,
                        struct progress *prog, double *done)
 {
-    struct pass p = {base, s0, s1};
-    return render_tiles(ctx, base->s->camera.width, base->s->camera.height, pass_tile, &p, prog, done, s1 - s0);
+    return render_samples(ctx, base->film, s0, s1, sample, base, prog, done);
 }
 
 /* Largest pass, in samples per pixel: a power of two >= 4, large enough that a pass

@@ -443,38 +443,20 @@ static void trace_camera(const struct cam *c, double u, double v)
     }
 }
 
-static void render_tile(const struct cam *base, int x0, int y0, int x1, int y1, int k0, int k1)
+/* One camera sample of pixel (px, py) against the current beams (render_samples). */
+static void sample(const void *user, int px, int py, rng *r, double u, double v)
 {
-    struct cam c = *base;
-    for (c.py = y0; c.py < y1; c.py++)
-        for (c.px = x0; c.px < x1; c.px++) {
-            uint64_t pix = (uint64_t)c.py * base->s->camera.width + c.px;
-            for (int k = k0; k < k1; k++) {
-                rng r = rng_make(base->film->seed, pix, (uint64_t)k);
-                c.r = &r;
-                double u = rng_uniform(&r), v = rng_uniform(&r);
-                trace_camera(&c, u, v);
-            }
-            base->film->samples[pix] += (uint32_t)(k1 - k0);
-        }
+    struct cam c = *(const struct cam *)user;
+    c.px = px;
+    c.py = py;
+    c.r = r;
+    trace_camera(&c, u, v);
 }
 
 /* Camera samples k0 .. k1 of every pixel against the current beams. Returns 1 if stopped. */
-struct pass {
-    const struct cam *base;
-    int k0, k1;
-};
-
-static void pass_tile(void *user, int x0, int y0, int x1, int y1)
-{
-    const struct pass *p = user;
-    render_tile(p->base, x0, y0, x1, y1, p->k0, p->k1);
-}
-
 static int camera_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1)
 {
-    struct pass p = {base, k0, k1};
-    return render_tiles(ctx, base->s->camera.width, base->s->camera.height, pass_tile, &p, NULL, NULL, 0);
+    return render_samples(ctx, base->film, k0, k1, sample, base, NULL, NULL);
 }
 
 /* ---------------------------------------------------------------- the progressive driver */

@@ -183,3 +183,32 @@ void progress_end(struct progress *p, double done)
     if (p->enabled)
         draw(p, done, render_now_seconds(), 1);
 }
+
+struct sample_pass {
+    struct ptpb_film *film;
+    int k0, k1;
+    render_sample_fn fn;
+    const void *user;
+};
+
+static void sample_tile(void *user, int x0, int y0, int x1, int y1)
+{
+    const struct sample_pass *p = user;
+    for (int py = y0; py < y1; py++)
+        for (int px = x0; px < x1; px++) {
+            uint64_t pix = (uint64_t)py * p->film->width + px;
+            for (int k = p->k0; k < p->k1; k++) {
+                rng r = rng_make(p->film->seed, pix, (uint64_t)k);
+                double u = rng_uniform(&r), v = rng_uniform(&r);
+                p->fn(p->user, px, py, &r, u, v);
+            }
+            p->film->samples[pix] += (uint32_t)(p->k1 - p->k0);
+        }
+}
+
+int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
+                   const void *user, struct progress *prog, double *done)
+{
+    struct sample_pass p = {film, k0, k1, fn, user};
+    return render_tiles(ctx, film->width, film->height, sample_tile, &p, prog, done, k1 - k0);
+}
