@@ -5,30 +5,9 @@
 # missing scene file is named; unknown keys only warn; --set errors name the key path.
 # The scenes are the small files of tests/scenes/bad/, one mistake each.
 # Usage (from the source root): bash tests/test_bad_input.sh BUILD/ptpb
-set -u
+. "$(dirname "$0")/lib.sh" test_bad_input "$@"
 
-ptpb=${1:?usage: bash tests/test_bad_input.sh /path/to/ptpb}
-case $ptpb in /*) ;; *) ptpb=$PWD/$ptpb ;; esac
 bad=tests/scenes/bad
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/ptpb_test_bad.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
-
-# run ARGS...: runs ptpb; sets rc and all (stdout + stderr) and err (stderr).
-run() {
-    "$ptpb" "$@" >"$tmp/out" 2>"$tmp/err" </dev/null
-    rc=$?
-    err=$(cat "$tmp/err")
-    all=$(cat "$tmp/out" "$tmp/err")
-}
-
-contains() {
-    if printf '%s' "$2" | grep -qF -- "$1"; then ok; else fail "$3: no '$1' in: $2"; fi
-}
 
 # no_crash WHAT: the last run did not crash and printed no sanitizer report.
 no_crash() {
@@ -129,5 +108,4 @@ run info "$tmp/unknown_key.json" --set 'primitives[0].bsdf=nothing_here'
 no_crash "--set to a missing bsdf"
 contains 'primitives[0].bsdf: no bsdf named "nothing_here"' "$err" "--set to a missing bsdf"
 
-echo "test_bad_input: $passed passed, $failed failed"
-[ "$failed" = 0 ]
+finish

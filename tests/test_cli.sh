@@ -3,38 +3,7 @@
 # usage), one clear error line per bad option that names the option and the value, and
 # missing files named in the message. Scene-content errors are tested elsewhere.
 # Usage (from the source root): bash tests/test_cli.sh BUILD/ptpb
-set -u
-
-ptpb=${1:?usage: bash tests/test_cli.sh /path/to/ptpb}
-case $ptpb in /*) ;; *) ptpb=$PWD/$ptpb ;; esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/ptpb_test_cli.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
-
-# run CMD...: runs ptpb with the arguments; sets rc, out, err.
-run() {
-    "$ptpb" "$@" >"$tmp/out" 2>"$tmp/err" </dev/null
-    rc=$?
-    out=$(cat "$tmp/out")
-    err=$(cat "$tmp/err")
-}
-
-# expect_rc CODE ARGS...: the exit code of ptpb ARGS is CODE.
-expect_rc() {
-    local want=$1
-    shift
-    run "$@"
-    if [ "$rc" = "$want" ]; then ok; else fail "ptpb $* exited $rc, expected $want; stderr: $err"; fi
-}
-
-# contains TEXT HAYSTACK WHAT: HAYSTACK contains TEXT (fixed string).
-contains() {
-    if printf '%s' "$2" | grep -qF -- "$1"; then ok; else fail "$3 does not contain '$1': $2"; fi
-}
+. "$(dirname "$0")/lib.sh" test_cli "$@"
 
 # expect_usage_error WHAT ARGS...: exit 2, one error line naming WHAT, then the pointer
 # to the subcommand's help.
@@ -150,5 +119,4 @@ else
     echo "test_cli: no loadable scene in tests/scenes yet: render runs skipped"
 fi
 
-echo "test_cli: $passed passed, $failed failed"
-[ "$failed" = 0 ]
+finish

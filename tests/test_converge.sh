@@ -3,13 +3,7 @@
 # unbiased path tracer's MSE against a much better reference falls as 1/n (fitted
 # log-log slope -1; the MSE itself is averaged over 2880 cells, so the fit is tight:
 # [-1.25, -0.75] allows for the reference's own noise, 1/64 of the last estimate's).
-set -u
-ptpb=${1:-build/ptpb}
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh" test_converge "$@"
 cat > "$tmp/s.json" <<'JSON'
 {"media": [{"name": "m", "type": "homogeneous", "sigma_s": 0.6, "sigma_a": 0.05}],
  "primitives": [{"type": "point", "position": [0.5, 0.1, 1.5], "emission": 1, "medium": "m"}],
@@ -33,5 +27,4 @@ awk -v s="$slope" 'BEGIN { exit !(s > -1.25 && s < -0.75) }' && ok || bad "path 
 echo "$out" | grep -q "equal time" && ok || bad "no equal-time line"
 "$ptpb" converge "$tmp/s.json" --iterations 4 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "missing reference must exit 2"
 "$ptpb" converge "$tmp/s.json" --reference "$tmp/nope.npy" >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "missing reference file must exit 2"
-echo "test_converge: $pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

@@ -3,14 +3,7 @@
 # transient.npy loads in NumPy with shape (H, W, T, 3) float32 and matches meta.json,
 # the bins sum to the steady image when the window holds every path, no temporary file
 # is left, and Ctrl-C stops a render and still writes a partial result marked in meta.json.
-set -u
-ptpb=${1:-build/ptpb}
-py=/usr/bin/python3
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh" test_outputs "$@"
 
 cat > "$tmp/plane.json" <<'JSON'
 {"bsdfs": [{"name": "w", "type": "lambert", "albedo": 0.5}],
@@ -58,5 +51,4 @@ rc=$?
 [ -s "$tmp/int/transient.npy" ] && ok || bad "interrupted render wrote no transient.npy"
 grep -q '"interrupted":[[:space:]]*true' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json does not mark the interruption"
 
-echo "test_outputs: $pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

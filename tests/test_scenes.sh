@@ -5,14 +5,7 @@
 # outputs; the generated meshes in scenes/meshes/ are closed, consistently oriented and
 # outward (tools/meshgen.py check), and tools/meshgen.py regenerates meshes that pass the
 # same check with the same vertex and triangle counts.
-set -u
-ptpb=${1:-build/ptpb}
-py=/usr/bin/python3
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh" test_scenes "$@"
 
 for scene in scenes/*.json; do
   name=$(basename "$scene" .json)
@@ -59,5 +52,4 @@ else
   echo "note: /usr/bin/python3 has no numpy; mesh regeneration not checked"
 fi
 
-echo "test_scenes: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish

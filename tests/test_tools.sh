@@ -8,39 +8,10 @@
 # directory, bad options) exits 2 with one message, a missing ffmpeg exits 1 saying to
 # install it. Renders are tiny (16 x 12 pixels, 16 bins, 4 spp).
 # Usage (from the source root): bash tests/test_tools.sh BUILD/ptpb
-set -u
+. "$(dirname "$0")/lib.sh" test_tools "$@"
 
-ptpb=${1:?usage: bash tests/test_tools.sh /path/to/ptpb}
-case $ptpb in /*) ;; *) ptpb=$PWD/$ptpb ;; esac
-py=/usr/bin/python3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/ptpb_test_tools.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
 mkdir "$tmp/tmpdir"
 export TMPDIR=$tmp/tmpdir # the video's temporary frames go here: checked to be cleaned up
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
-
-# run ARGS...: runs ptpb; sets rc, out, err.
-run() {
-    "$ptpb" "$@" >"$tmp/stdout" 2>"$tmp/stderr" </dev/null
-    rc=$?
-    out=$(cat "$tmp/stdout")
-    err=$(cat "$tmp/stderr")
-}
-
-expect_rc() {
-    local want=$1
-    shift
-    run "$@"
-    if [ "$rc" = "$want" ]; then ok; else fail "ptpb $* exited $rc, expected $want; stderr: $err"; fi
-}
-
-contains() {
-    if printf '%s' "$2" | grep -qF -- "$1"; then ok; else fail "$3 does not contain '$1': $2"; fi
-}
 
 # expect_error CODE WHAT ARGS...: exit CODE, one "ptpb: ..." message naming WHAT (plus at
 # most the pointer to --help).
@@ -236,5 +207,4 @@ cp "$tmp/a/meta.json" "$tmp/notnpy/"
 printf 'not an npy file' >"$tmp/notnpy/transient.npy"
 expect_error 2 "transient.npy" streak "$tmp/notnpy" --row 1
 
-echo "test_tools: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

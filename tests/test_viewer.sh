@@ -9,31 +9,7 @@
 # and writes PASS or FAIL into <pre id="selftest">, which this test reads back with
 # --dump-dom. PTPB_VIEWER_SCREENSHOT=FILE.png also saves a screenshot of the page.
 # Usage (from the source root): bash tests/test_viewer.sh BUILD/ptpb
-set -u
-
-ptpb=${1:?usage: bash tests/test_viewer.sh /path/to/ptpb}
-case $ptpb in /*) ;; *) ptpb=$PWD/$ptpb ;; esac
-py=/usr/bin/python3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/ptpb_test_viewer.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-fail() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
-
-run() {
-    "$ptpb" "$@" >"$tmp/stdout" 2>"$tmp/stderr" </dev/null
-    rc=$?
-    err=$(cat "$tmp/stderr")
-}
-
-expect_rc() {
-    local want=$1
-    shift
-    run "$@"
-    if [ "$rc" = "$want" ]; then ok; else fail "ptpb $* exited $rc, expected $want; stderr: $err"; fi
-}
+. "$(dirname "$0")/lib.sh" test_viewer "$@"
 
 cat >"$tmp/scene.json" <<'JSON'
 {"bsdfs": [{"name": "w", "type": "lambert", "albedo": [0.7, 0.5, 0.3]}],
@@ -136,5 +112,4 @@ else
     [ -s "$shot" ] && ok || fail "no screenshot $shot"
 fi
 
-echo "test_viewer: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish
