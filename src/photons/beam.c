@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/buffer.h"
 #include "core/status.h"
 #include "core/units.h"
 #include "media/medium.h"
@@ -23,17 +24,7 @@ void beam_arena_fini(struct beam_arena *a)
 
 static int grow(struct beam_arena *a, size_t need)
 {
-    if (need <= a->cap)
-        return 1;
-    size_t cap = a->cap ? a->cap + a->cap / 2 : 1024;
-    if (cap < need)
-        cap = need;
-    struct beam *b = realloc(a->beams, cap * sizeof *b);
-    if (!b)
-        return 0;
-    a->beams = b;
-    a->cap = cap;
-    return 1;
+    return buffer_reserve((void **)&a->beams, &a->cap, need, sizeof *a->beams, 1024);
 }
 
 struct beam *beam_arena_push(struct beam_arena *a)

@@ -19,6 +19,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "core/buffer.h"
 #include "core/status.h"
 
 #define BINS 16
@@ -61,21 +62,6 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
            t->cap_centroids * sizeof *t->centroids;
 }
 
-/* Grow *p (of *cap elements of size sz) to hold need; keeps the block when big enough. */
-static int reserve(void **p, size_t *cap, size_t need, size_t sz)
-{
-    if (need <= *cap)
-        return 1;
-    size_t c = *cap + *cap / 2;
-    if (c < need)
-        c = need;
-    void *q = realloc(*p, c * sz);
-    if (!q)
-        return 0;
-    *p = q;
-    *cap = c;
-    return 1;
-}
 
 static int pieces_of(const struct beam *b, double radius)
 {
@@ -217,10 +203,10 @@ ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t 
     size_t np = 0;
     for (size_t i = 0; i < n; i++)
         np += (size_t)pieces_of(&beams[i], radius);
-    if (!reserve((void **)&t->pieces, &t->cap_pieces, np, sizeof *t->pieces) ||
-        !reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes) ||
-        !reserve((void **)&t->centroids, &t->cap_centroids, np, sizeof *t->centroids) ||
-        !reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes))
+    if (!buffer_reserve((void **)&t->pieces, &t->cap_pieces, np, sizeof *t->pieces, 0) ||
+        !buffer_reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes, 0) ||
+        !buffer_reserve((void **)&t->centroids, &t->cap_centroids, np, sizeof *t->centroids, 0) ||
+        !buffer_reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     size_t k = 0;
     for (size_t i = 0; i < n; i++) {

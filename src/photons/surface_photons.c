@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/buffer.h"
 #include "core/status.h"
 
 void photon_arena_init(struct photon_arena *a)
@@ -21,17 +22,7 @@ void photon_arena_fini(struct photon_arena *a)
 
 static int grow(struct photon_arena *a, size_t need)
 {
-    if (need <= a->cap)
-        return 1;
-    size_t cap = a->cap ? a->cap + a->cap / 2 : 1024;
-    if (cap < need)
-        cap = need;
-    struct photon *p = realloc(a->photons, cap * sizeof *p);
-    if (!p)
-        return 0;
-    a->photons = p;
-    a->cap = cap;
-    return 1;
+    return buffer_reserve((void **)&a->photons, &a->cap, need, sizeof *a->photons, 1024);
 }
 
 struct photon *photon_arena_push(struct photon_arena *a)
