@@ -177,6 +177,16 @@ static void deposit_delayed(struct ptpb_film *f, int px, int py, double t_ns, rg
     f->steady[3 * pix] += w.r, f->steady[3 * pix + 1] += w.g, f->steady[3 * pix + 2] += w.b;
 }
 
+/* A reference film, finished, into out (H * W * T * 3 doubles); destroys the film. */
+static void film_to_cells(struct ptpb_film *f, double *out)
+{
+    film_finish(f);
+    size_t cells = (size_t)f->width * f->height * f->bins * 3;
+    for (size_t i = 0; i < cells; i++)
+        out[i] = f->data[i];
+    ptpb_film_destroy(f);
+}
+
 void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
                                    double *out)
 {
@@ -213,13 +223,8 @@ void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, c
                 }
             f->samples[py * cam->width + px] = 1;
         }
-    film_finish(f);
-    size_t cells = (size_t)cam->width * cam->height * f->bins * 3;
-    for (size_t i = 0; i < cells; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
+    film_to_cells(f, out);
 }
-
 
 void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out)
 {
@@ -244,9 +249,5 @@ void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out)
                 }
             f->samples[py * cam->width + px] = 1;
         }
-    film_finish(f);
-    size_t n = (size_t)cam->width * cam->height * f->bins * 3;
-    for (size_t i = 0; i < n; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
+    film_to_cells(f, out);
 }

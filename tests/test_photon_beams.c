@@ -618,7 +618,6 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     phys_render_stats(sp, runs, 200, &b);
     double t2 = render_now_seconds();
     int w = a.w, h = a.h, T = a.bins;
-    size_t cells = (size_t)w * h * T * 3;
     struct sums ma, sa, mb, sb_;
     sums_of(a.mean, w, h, T, &ma);
     sums_se(&a, &sa);
@@ -651,7 +650,6 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
     double se_a = total_se(&a), se_b = total_se(&b);
     CHECK(fabs(ta - tb) < 5 * sqrt(se_a * se_a + se_b * se_b) + 0.01 * tb);
-    (void)cells;
     free(qb), free(qp);
     sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sb_);
     phys_stats_free(&a);
