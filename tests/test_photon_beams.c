@@ -555,6 +555,44 @@ static void run_case(const char *name, struct config c, int runs) { run_case_ord
 
 /* ---------------------------------------------------------------- against the path tracer */
 
+/* A photon method's runs (a) against the path tracer's (b): per time bin and per pixel
+ * within 5 standard errors of the difference plus the allowances, 1% of each value for
+ * the kernel bias and 1e-4 of the brightest bin for late bins that few paths reach; the
+ * image total within 5 standard errors plus 1%. what names the case in the messages. */
+static void compare_to_path_tracer(const char *what, const struct phys_stats *a, const struct phys_stats *b)
+{
+    int w = a->w, h = a->h, T = a->bins;
+    struct sums ma, sa, mb, sbs;
+    sums_of(a->mean, w, h, T, &ma);
+    sums_se(a, &sa);
+    sums_of(b->mean, w, h, T, &mb);
+    sums_se(b, &sbs);
+    double *qb = malloc(ma.nb * sizeof *qb), *qp = malloc(ma.np * sizeof *qp);
+    double peak = 0;
+    for (int i = 0; i < ma.nb; i++)
+        peak = fmax(peak, mb.bin[i]);
+    for (int i = 0; i < ma.nb; i++) {
+        sa.bin[i] = sqrt(sa.bin[i] * sa.bin[i] + sbs.bin[i] * sbs.bin[i]);
+        qb[i] = 0.01 * mb.bin[i] + 1e-4 * peak;
+    }
+    for (int i = 0; i < ma.np; i++) {
+        sa.pix[i] = sqrt(sa.pix[i] * sa.pix[i] + sbs.pix[i] * sbs.pix[i]);
+        qp[i] = 0.01 * mb.pix[i];
+    }
+    double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
+    double se = sqrt(total_se(a) * total_se(a) + total_se(b) * total_se(b));
+    printf("%s: estimate %.6g, path tracer %.6g (%d and %d runs): %+.2f%% +- %.2f%%\n", what, ta, tb, a->runs,
+           b->runs, 100 * (ta / tb - 1), 100 * se / tb);
+    char name[200];
+    snprintf(name, sizeof name, "%s: per time bin", what);
+    CHECK(phys_compare(name, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
+    snprintf(name, sizeof name, "%s: per pixel", what);
+    CHECK(phys_compare(name, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
+    CHECK(fabs(ta - tb) < 5 * se + 0.01 * tb);
+    free(qb), free(qp);
+    sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sbs);
+}
+
 /* Multiple scattering (max_bounces 3) in fog around a glass sphere (with fog inside, at
  * the glass's eta) before a coloured mirror: the camera sees only fog and specular
  * surfaces, so the beams (which stop at diffuse surfaces) estimate everything the path
@@ -617,41 +655,12 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     double t1 = render_now_seconds();
     phys_render_stats(sp, runs, 200, &b);
     double t2 = render_now_seconds();
-    int w = a.w, h = a.h, T = a.bins;
-    struct sums ma, sa, mb, sb_;
-    sums_of(a.mean, w, h, T, &ma);
-    sums_se(&a, &sa);
-    sums_of(b.mean, w, h, T, &mb);
-    sums_se(&b, &sb_);
-    /* combined errors; allowances: 1% of each value for the kernel bias, and 1e-4 of the
-     * brightest bin for late bins that few paths reach */
-    for (int i = 0; i < ma.nb; i++)
-        sa.bin[i] = sqrt(sa.bin[i] * sa.bin[i] + sb_.bin[i] * sb_.bin[i]);
-    for (int i = 0; i < ma.np; i++)
-        sa.pix[i] = sqrt(sa.pix[i] * sa.pix[i] + sb_.pix[i] * sb_.pix[i]);
-    double *qb = malloc(ma.nb * sizeof *qb), *qp = malloc(ma.np * sizeof *qp);
-    double peak = 0;
-    for (int i = 0; i < ma.nb; i++)
-        peak = fmax(peak, mb.bin[i]);
-    for (int i = 0; i < ma.nb; i++)
-        qb[i] = 0.01 * mb.bin[i] + 1e-4 * peak;
-    for (int i = 0; i < ma.np; i++)
-        qp[i] = 0.01 * mb.pix[i];
-    double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
     const char *name = points ? (light == area_light ? "area light, photon points" : "spot light, photon points")
                               : (light == area_light ? "area light" : "spot light");
-    printf("glass and mirror in fog, %s, 3 bounces, %s: estimate %.6g (%d runs, %.1f s), path tracer %.6g "
-           "(%d runs, %.1f s): %+.2f%%\n", name, points ? "points" : long_beams ? "long beams" : "short beams", ta, runs,
-           t1 - t0, tb, runs, t2 - t1, 100 * (ta / tb - 1));
-    char what[128];
-    snprintf(what, sizeof what, "glass, %s: per time bin", name);
-    CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
-    snprintf(what, sizeof what, "glass, %s: per pixel", name);
-    CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
-    double se_a = total_se(&a), se_b = total_se(&b);
-    CHECK(fabs(ta - tb) < 5 * sqrt(se_a * se_a + se_b * se_b) + 0.01 * tb);
-    free(qb), free(qp);
-    sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sb_);
+    char what[160];
+    snprintf(what, sizeof what, "glass and mirror in fog, %s, 3 bounces, %s (%.1f s and %.1f s)", name,
+             points ? "points" : long_beams ? "long beams" : "short beams", t1 - t0, t2 - t1);
+    compare_to_path_tracer(what, &a, &b);
     phys_stats_free(&a);
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
@@ -686,36 +695,9 @@ static void test_infinite_multiple(const char *name, struct config c, int method
     double t1 = render_now_seconds();
     phys_render_stats(sp, runs, 400, &b);
     double t2 = render_now_seconds();
-    int w = a.w, h = a.h, T = a.bins;
-    struct sums ma, sa, mb, sbs;
-    sums_of(a.mean, w, h, T, &ma);
-    sums_se(&a, &sa);
-    sums_of(b.mean, w, h, T, &mb);
-    sums_se(&b, &sbs);
-    double peak = 0;
-    for (int i = 0; i < ma.nb; i++)
-        peak = fmax(peak, mb.bin[i]);
-    double *qb = malloc(ma.nb * sizeof *qb), *qp = malloc(ma.np * sizeof *qp);
-    for (int i = 0; i < ma.nb; i++) {
-        sa.bin[i] = sqrt(sa.bin[i] * sa.bin[i] + sbs.bin[i] * sbs.bin[i]);
-        qb[i] = 0.01 * mb.bin[i] + 1e-4 * peak;
-    }
-    for (int i = 0; i < ma.np; i++) {
-        sa.pix[i] = sqrt(sa.pix[i] * sa.pix[i] + sbs.pix[i] * sbs.pix[i]);
-        qp[i] = 0.01 * mb.pix[i];
-    }
-    double ta = total(ma.bin, ma.nb), tb = total(mb.bin, mb.nb);
-    double se = sqrt(total_se(&a) * total_se(&a) + total_se(&b) * total_se(&b));
-    printf("infinite medium, 4 bounces, %s: estimate %.6g (%d runs, %.1f s), path tracer %.6g (%d runs, %.1f s): "
-           "%+.2f%% +- %.2f%%\n", name, ta, runs, t1 - t0, tb, runs, t2 - t1, 100 * (ta / tb - 1), 100 * se / tb);
     char what[160];
-    snprintf(what, sizeof what, "infinite medium, 4 bounces, %s: per time bin", name);
-    CHECK(phys_compare(what, ma.bin, sa.bin, mb.bin, qb, ma.nb, 5.0, NULL) == 0);
-    snprintf(what, sizeof what, "infinite medium, 4 bounces, %s: per pixel", name);
-    CHECK(phys_compare(what, ma.pix, sa.pix, mb.pix, qp, ma.np, 5.0, NULL) == 0);
-    CHECK(fabs(ta - tb) < 5 * se + 0.01 * tb);
-    free(qb), free(qp);
-    sums_free(&ma), sums_free(&sa), sums_free(&mb), sums_free(&sbs);
+    snprintf(what, sizeof what, "infinite medium, 4 bounces, %s (%.1f s and %.1f s)", name, t1 - t0, t2 - t1);
+    compare_to_path_tracer(what, &a, &b);
     phys_stats_free(&a);
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
