@@ -422,11 +422,8 @@ int cmd_converge(int argc, char **argv)
     c.fit_from = 4;
     c.prefix = "converge";
     int rc = parse_cli(&c, argc, argv);
-    if (rc || c.help) {
-        if (c.help)
-            fputs(cmd_converge_usage, stdout);
+    if (tool_parsed(rc, c.help, cmd_converge_usage))
         return rc;
-    }
     ptpb_scene *scene;
     if ((rc = load(&c, c.sets, c.n_sets, NULL, &scene)) != 0)
         return rc;

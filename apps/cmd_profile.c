@@ -407,11 +407,8 @@ int cmd_profile(int argc, char **argv)
 {
     struct profile_cli c;
     int rc = parse(&c, argc, argv);
-    if (rc || c.help) {
-        if (c.help)
-            fputs(cmd_profile_usage, stdout);
+    if (tool_parsed(rc, c.help, cmd_profile_usage))
         return rc;
-    }
     struct profile p;
     rc = load(&p, &c);
     if (!rc)

@@ -198,11 +198,8 @@ int cmd_streak(int argc, char **argv)
 {
     struct streak_cli c;
     int rc = parse(&c, argc, argv);
-    if (rc || c.help) {
-        if (c.help)
-            fputs(cmd_streak_usage, stdout);
+    if (tool_parsed(rc, c.help, cmd_streak_usage))
         return rc;
-    }
     struct render_dir r;
     rc = render_dir_load(&r, c.dir, CMD);
     if (rc)

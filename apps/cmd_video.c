@@ -393,11 +393,8 @@ int cmd_video(int argc, char **argv)
 {
     struct video_cli c;
     int rc = parse(&c, argc, argv);
-    if (rc || c.help) {
-        if (c.help)
-            fputs(cmd_video_usage, stdout);
+    if (tool_parsed(rc, c.help, cmd_video_usage))
         return rc;
-    }
     char ffmpeg[PATH_MAX];
     if (!find_program("ffmpeg", ffmpeg, sizeof ffmpeg))
         return tool_fail(CMD, 1, "ffmpeg not found on PATH: install it (Debian: apt-get install ffmpeg, or run "

@@ -324,11 +324,8 @@ int cmd_view(int argc, char **argv)
 {
     struct view_cli c;
     int rc = parse(&c, argc, argv);
-    if (rc || c.help) {
-        if (c.help)
-            fputs(cmd_view_usage, stdout);
+    if (tool_parsed(rc, c.help, cmd_view_usage))
         return rc;
-    }
     struct render_dir r;
     rc = render_dir_load(&r, c.dir, CMD);
     if (rc)

@@ -82,6 +82,13 @@ int tool_parse_all(struct tool_args *a, const struct tool_option *opts, tool_opt
     return rc;
 }
 
+int tool_parsed(int rc, int help, const char *usage)
+{
+    if (help)
+        fputs(usage, stdout);
+    return rc || help;
+}
+
 int tool_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;

@@ -49,6 +49,10 @@ typedef int (*tool_positional_fn)(void *ctx, const char *arg);
 int tool_parse_all(struct tool_args *a, const struct tool_option *opts, tool_option_fn take,
                    tool_positional_fn positional, void *ctx, const int *stop_flag);
 
+/* After a command's parse: prints usage on stdout when help was asked for. Returns 1 if
+ * the command should return its parse status now (an error, or help), 0 to go on. */
+int tool_parsed(int rc, int help, const char *usage);
+
 /* "ptpb: CMD: message" + "see 'ptpb CMD --help'"; returns TOOL_EXIT_USAGE. */
 int tool_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* "ptpb: CMD: message"; returns code. */
