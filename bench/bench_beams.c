@@ -90,7 +90,8 @@ int main(int argc, char **argv)
         double queries = (double)s->camera.width * s->camera.height * repeat;
         printf("%s threads=%d paths=%d stored=%zu trace=%.3fs paths/s=%.0f stored/s=%.0f\n", what, threads, paths,
                beams, trace, paths / trace, beams / trace);
-        printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m)\n", what, threads, build, beams, radius);
+        printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m, %zu pieces, %.1f MB)\n", what, threads, build, beams, radius,
+               bvh.n_pieces, beam_bvh_bytes(&bvh) / 1e6);
         printf("%s threads=%d queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what, threads, queries, q,
                queries / q, found / queries);
         if (csv) {

@@ -224,7 +224,8 @@ struct bvh_count {
 static void count_hit(void *ctx, const struct beam_hit *h)
 {
     struct bvh_count *k = ctx;
-    k->hits[h->b - k->base]++;
+    (void)k->base;
+    k->hits[h->index]++;
 }
 
 static void test_bvh_brute_force(void)

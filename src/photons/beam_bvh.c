@@ -7,7 +7,14 @@
  * pieces are built as OpenMP tasks; a subtree of c pieces owns 2c - 1 node slots, so the
  * layout (and the order in which queries visit beams) depends only on the beams, never
  * on the thread count.
- * Query: slab test of the segment against the inflated boxes; at a leaf, the closest
+ * The binary tree is then collapsed (serially, so again independent of the thread count)
+ * into 4-wide nodes of float boxes (each rounded outwards and grown by the margin) whose
+ * leaves are packets of up to 4 pieces in SIMD layout: a subtree of at most 4 pieces
+ * becomes one packet, and a node takes the children of its largest-area interior child
+ * until it has 4.
+ * Query: slab test of the segment against the inflated boxes, 4 at a time in float; at a
+ * leaf packet, a float test of the 4 pieces with a margin that covers its rounding picks
+ * candidates, and each candidate gets the double-precision test: the closest
  * approach of the two lines (s_r on the ray, s_b on the beam) is accepted when
  * u <= R, 0 <= s_r < s_max and t0 <= s_b < t1 of the piece (1D); for 2D, when the chord
  * through the cylinder is not empty and its middle projects into the piece (that ray
@@ -16,8 +23,11 @@
  * segment. */
 #include "photons/beam_bvh.h"
 
+#include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/buffer.h"
 #include "core/status.h"
@@ -26,6 +36,8 @@
 #define LEAF_MAX 4
 #define MEDIAN_DEPTH 40
 #define STACK 128
+#define QUEUE 32 /* candidates tested together (beam_bvh_query) */
+#define WIDE_STACK 512 /* a wide node pushes up to 4 children per level */
 
 /* min/max without the libm calls (no NaNs here) */
 static inline double mn(double a, double b) { return a < b ? a : b; }
@@ -38,13 +50,20 @@ static inline vec3 box_center(const bbox *b) { return v3_scale(v3_add(b->lo, b->
 
 void beam_bvh_init(struct beam_bvh *t)
 {
+    t->src = NULL;
     t->beams = NULL;
+    t->order = t->remap = NULL;
+    t->n_beams = t->cap_beams = t->cap_order = t->cap_remap = 0;
     t->radius = 0;
     t->nodes = NULL;
     t->pieces = NULL;
     t->boxes = NULL;
     t->centroids = NULL;
+    t->wide = NULL;
+    t->packets = NULL;
     t->n_nodes = t->cap_nodes = t->n_pieces = t->cap_pieces = t->cap_boxes = t->cap_centroids = 0;
+    t->n_wide = t->cap_wide = t->n_packets = t->cap_packets = 0;
+    t->margin = 0;
 }
 
 void beam_bvh_fini(struct beam_bvh *t)
@@ -53,19 +72,49 @@ void beam_bvh_fini(struct beam_bvh *t)
     free(t->pieces);
     free(t->boxes);
     free(t->centroids);
+    free(t->wide);
+    free(t->packets);
+    free(t->beams);
+    free(t->order);
+    free(t->remap);
     beam_bvh_init(t);
 }
+
+/* The query tree: 4 children per node, their boxes in SIMD layout (float, rounded
+ * outwards and grown by the margin). child[k] >= 0: a wide node; < 0: packets
+ * -child[k] - 1 .. + count[k] - 1. Children k >= n are empty. */
+struct beam_bvh_wide {
+    float lo[3][4], hi[3][4];
+    int32_t child[4];
+    int32_t count[4];
+    int32_t n, pad[3];
+};
+
+/* Up to 4 pieces in SIMD layout (float): the piece's start point p = o + t0 d, the beam
+ * direction, and the piece's length t1 - t0 (lanes k >= n are empty). */
+struct beam_bvh_packet {
+    float px[4], py[4], pz[4];
+    float dx[4], dy[4], dz[4];
+    float len[4];
+    int32_t piece[4];
+    int32_t beam[4];      /* index into t->beams (after sort_beams) */
+    int32_t medium[4], events[4];
+    int32_t n, pad[3];
+};
 
 size_t beam_bvh_bytes(const struct beam_bvh *t)
 {
     return t->cap_nodes * sizeof *t->nodes + t->cap_pieces * sizeof *t->pieces + t->cap_boxes * sizeof *t->boxes +
-           t->cap_centroids * sizeof *t->centroids;
+           t->cap_centroids * sizeof *t->centroids + t->cap_wide * sizeof *t->wide +
+           t->cap_packets * sizeof *t->packets + t->cap_beams * sizeof *t->beams +
+           (t->cap_order + t->cap_remap) * sizeof(int);
 }
 
 
+static double piece_r = 4.0;
 static int pieces_of(const struct beam *b, double radius)
 {
-    double n = ceil(b->length / (4.0 * radius));
+    double n = ceil(b->length / (piece_r * radius));
     return n < 1 ? 1 : (n > BVH_MAX_PIECES ? BVH_MAX_PIECES : (int)n);
 }
 
@@ -174,6 +223,8 @@ static void build_node(struct beam_bvh *t, size_t node, size_t lo, size_t hi, in
     for (size_t i = lo + 1; i < hi; i++)
         b = box_union(b, t->boxes[i]);
     nd->box = b;
+    nd->lo = (int)lo;
+    nd->n = (int)(hi - lo);
     size_t count = hi - lo, mid = 0;
     if (count > LEAF_MAX) {
         mid = depth < MEDIAN_DEPTH ? sah_split(t, lo, hi, b) : 0;
@@ -196,59 +247,233 @@ static void build_node(struct beam_bvh *t, size_t node, size_t lo, size_t hi, in
 #pragma omp taskwait
 }
 
+/* ------------------------------------------------------- the 4-wide query tree */
+
+/* float bounds that contain the double ones, grown by the margin */
+static inline float down(double x, float m) { return nextafterf((float)x, -FLT_MAX) - m; }
+static inline float up(double x, float m) { return nextafterf((float)x, FLT_MAX) + m; }
+
+static void fill_packet(struct beam_bvh *t, struct beam_bvh_packet *pk, int lo, int n)
+{
+    memset(pk, 0, sizeof *pk);
+    pk->n = n;
+    for (int k = 0; k < 4; k++) {
+        pk->piece[k] = -1;
+        pk->len[k] = -1.0f;
+    }
+    for (int k = 0; k < n; k++) {
+        const struct beam_piece *p = &t->pieces[lo + k];
+        const struct beam *b = &t->src[p->beam];
+        vec3 s = v3_madd(b->o, b->d, p->t0);
+        pk->px[k] = (float)s.x;
+        pk->py[k] = (float)s.y;
+        pk->pz[k] = (float)s.z;
+        pk->dx[k] = (float)b->d.x;
+        pk->dy[k] = (float)b->d.y;
+        pk->dz[k] = (float)b->d.z;
+        pk->len[k] = (float)(p->t1 - p->t0);
+        pk->piece[k] = lo + k;
+        pk->beam[k] = p->beam;
+        pk->medium[k] = b->medium;
+        pk->events[k] = b->events;
+    }
+}
+
+/* Packets for binary node i (whose subtree is a leaf here): one per 4 pieces. Returns
+ * the first packet's index. */
+static int emit_packets(struct beam_bvh *t, int i, int *count)
+{
+    const struct beam_bvh_node *nd = &t->nodes[i];
+    int first = (int)t->n_packets;
+    for (int k = 0; k < nd->n; k += 4)
+        fill_packet(t, &t->packets[t->n_packets++], nd->lo + k, nd->n - k < 4 ? nd->n - k : 4);
+    *count = (int)t->n_packets - first;
+    return first;
+}
+
+static inline int is_leaf(const struct beam_bvh *t, int i) { return t->nodes[i].count > 0 || t->nodes[i].n <= 4; }
+
+/* Wide node w from binary node i (interior): gather up to 4 children by opening the
+ * largest-area interior child, then recurse. Node slots are taken in depth-first order. */
+static void collapse(struct beam_bvh *t, size_t w, int i)
+{
+    int kids[4] = {t->nodes[i].first, t->nodes[i].right, -1, -1}, n = 2;
+    while (n < 4) {
+        int best = -1;
+        double area = -1;
+        for (int k = 0; k < n; k++)
+            if (!is_leaf(t, kids[k]) && box_area(t->nodes[kids[k]].box) > area) {
+                area = box_area(t->nodes[kids[k]].box);
+                best = k;
+            }
+        if (best < 0)
+            break;
+        int open = kids[best];
+        kids[best] = t->nodes[open].first;
+        kids[n++] = t->nodes[open].right;
+    }
+    struct beam_bvh_wide *nd = &t->wide[w];
+    memset(nd, 0, sizeof *nd);
+    nd->n = n;
+    float m = t->margin;
+    for (int k = 0; k < 4; k++)
+        for (int a = 0; a < 3; a++) {
+            nd->lo[a][k] = FLT_MAX;
+            nd->hi[a][k] = -FLT_MAX;
+        }
+    for (int k = 0; k < n; k++) {
+        const bbox *b = &t->nodes[kids[k]].box;
+        nd->lo[0][k] = down(b->lo.x, m);
+        nd->lo[1][k] = down(b->lo.y, m);
+        nd->lo[2][k] = down(b->lo.z, m);
+        nd->hi[0][k] = up(b->hi.x, m);
+        nd->hi[1][k] = up(b->hi.y, m);
+        nd->hi[2][k] = up(b->hi.z, m);
+        if (is_leaf(t, kids[k])) {
+            int c, first = emit_packets(t, kids[k], &c);
+            nd->child[k] = -first - 1;
+            nd->count[k] = c;
+        } else {
+            size_t cw = t->n_wide++;
+            t->wide[w].child[k] = (int32_t)cw;
+            collapse(t, cw, kids[k]);
+            nd = &t->wide[w];
+        }
+    }
+}
+
+static ptpb_status build_wide(struct beam_bvh *t)
+{
+    /* at most one wide node per 2 binary interior nodes + 1, one packet per piece */
+    if (!buffer_reserve((void **)&t->wide, &t->cap_wide, t->n_pieces + 1, sizeof *t->wide, 0) ||
+        !buffer_reserve((void **)&t->packets, &t->cap_packets, t->n_pieces + 1, sizeof *t->packets, 0))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", t->n_pieces);
+    t->n_wide = 1;
+    t->n_packets = 0;
+    if (is_leaf(t, 0)) {
+        /* a root that is a leaf: one wide node with it as the only child */
+        struct beam_bvh_wide *nd = &t->wide[0];
+        memset(nd, 0, sizeof *nd);
+        for (int k = 0; k < 4; k++)
+            for (int a = 0; a < 3; a++) {
+                nd->lo[a][k] = FLT_MAX;
+                nd->hi[a][k] = -FLT_MAX;
+            }
+        const bbox *b = &t->nodes[0].box;
+        float m = t->margin;
+        nd->lo[0][0] = down(b->lo.x, m);
+        nd->lo[1][0] = down(b->lo.y, m);
+        nd->lo[2][0] = down(b->lo.z, m);
+        nd->hi[0][0] = up(b->hi.x, m);
+        nd->hi[1][0] = up(b->hi.y, m);
+        nd->hi[2][0] = up(b->hi.z, m);
+        int c, first = emit_packets(t, 0, &c);
+        nd->child[0] = -first - 1;
+        nd->count[0] = c;
+        nd->n = 1;
+        return PTPB_OK;
+    }
+    collapse(t, 0, 0);
+    return PTPB_OK;
+}
+
+/* Copy the beams that have pieces in the order the packets first name them, and point
+ * the pieces at the copies: a query then reads beams in about the order it meets them. */
+static ptpb_status sort_beams(struct beam_bvh *t, size_t n)
+{
+    if (!buffer_reserve((void **)&t->remap, &t->cap_remap, n, sizeof *t->remap, 0))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+    for (size_t i = 0; i < n; i++)
+        t->remap[i] = -1;
+    size_t m = 0;
+    for (size_t i = 0; i < t->n_packets; i++)
+        for (int k = 0; k < t->packets[i].n; k++) {
+            int b = t->pieces[t->packets[i].piece[k]].beam;
+            if (t->remap[b] < 0)
+                t->remap[b] = (int)m++;
+        }
+    if (!buffer_reserve((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams, 0) ||
+        !buffer_reserve((void **)&t->order, &t->cap_order, m, sizeof *t->order, 0))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+    for (size_t i = 0; i < n; i++)
+        if (t->remap[i] >= 0) {
+            t->beams[t->remap[i]] = t->src[i];
+            t->order[t->remap[i]] = (int)i;
+        }
+    for (size_t i = 0; i < t->n_pieces; i++)
+        t->pieces[i].beam = t->remap[t->pieces[i].beam];
+    for (size_t i = 0; i < t->n_packets; i++)
+        for (int k = 0; k < t->packets[i].n; k++)
+            t->packets[i].beam[k] = t->pieces[t->packets[i].piece[k]].beam;
+    t->n_beams = m;
+    return PTPB_OK;
+}
+
 ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads)
 {
-    t->beams = beams;
+    return beam_bvh_build_spans(t, beams, n, radius, threads, NULL, NULL);
+}
+
+ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads,
+                                 beam_span_fn span, void *span_user)
+{
+    if (getenv("PIECE_R"))
+        piece_r = atof(getenv("PIECE_R"));
+    t->src = beams;
     t->radius = radius;
+    t->n_pieces = t->n_nodes = t->n_wide = t->n_packets = t->n_beams = 0;
     size_t np = 0;
-    for (size_t i = 0; i < n; i++)
-        np += (size_t)pieces_of(&beams[i], radius);
+    for (size_t i = 0; i < n; i++) {
+        double a = 0, b = beams[i].length;
+        if (span && !span(span_user, &beams[i], &a, &b))
+            continue;
+        struct beam tmp = beams[i];
+        tmp.length = b - a;
+        np += (size_t)pieces_of(&tmp, radius);
+    }
     if (!buffer_reserve((void **)&t->pieces, &t->cap_pieces, np, sizeof *t->pieces, 0) ||
         !buffer_reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes, 0) ||
         !buffer_reserve((void **)&t->centroids, &t->cap_centroids, np, sizeof *t->centroids, 0) ||
         !buffer_reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     size_t k = 0;
+    double scale = 0;
     for (size_t i = 0; i < n; i++) {
         const struct beam *b = &beams[i];
-        int m = pieces_of(b, radius);
+        double a = 0, e = b->length;
+        if (span && !span(span_user, b, &a, &e))
+            continue;
+        struct beam tmp = *b;
+        tmp.length = e - a;
+        int m = pieces_of(&tmp, radius);
         for (int j = 0; j < m; j++) {
-            double t0 = b->length * j / m, t1 = j + 1 == m ? b->length : b->length * (j + 1) / m;
+            double t0 = a + (e - a) * j / m, t1 = j + 1 == m ? e : a + (e - a) * (j + 1) / m;
             t->pieces[k] = (struct beam_piece){(int)i, t0, t1};
             t->boxes[k] = piece_box(b, t0, t1, radius);
             t->centroids[k] = box_center(&t->boxes[k]);
+            const bbox *x = &t->boxes[k];
+            scale = mx(scale, mx(mx(fabs(x->lo.x), fabs(x->hi.x)), mx(mx(fabs(x->lo.y), fabs(x->hi.y)),
+                                                                 mx(fabs(x->lo.z), fabs(x->hi.z)))));
             k++;
         }
     }
     t->n_pieces = np;
     t->n_nodes = np ? 2 * np - 1 : 0;
+    /* covers the float rounding of the boxes, the ray and the packet tests */
+    t->margin = (float)(1e-6 * (scale + radius) + 1e-7);
     if (!np)
         return PTPB_OK;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1)
 #pragma omp single
     build_node(t, 0, 0, np, 0);
-    return PTPB_OK;
+    ptpb_status st = build_wide(t);
+    return st != PTPB_OK ? st : sort_beams(t, n);
 }
 
 /* ---------------------------------------------------------------- queries */
 
 /* Direction components off zero, so the slab products stay finite (no 0 * inf NaNs). */
 static inline double away_from_zero(double x) { return fabs(x) < 1e-30 ? copysign(1e-30, x) : x; }
-
-static inline int slab(const bbox *b, vec3 o, vec3 inv, double s_max)
-{
-    double t0 = 0, t1 = s_max;
-    double lo = (b->lo.x - o.x) * inv.x, hi = (b->hi.x - o.x) * inv.x;
-    t0 = mx(t0, mn(lo, hi));
-    t1 = mn(t1, mx(lo, hi));
-    lo = (b->lo.y - o.y) * inv.y, hi = (b->hi.y - o.y) * inv.y;
-    t0 = mx(t0, mn(lo, hi));
-    t1 = mn(t1, mx(lo, hi));
-    lo = (b->lo.z - o.z) * inv.z, hi = (b->hi.z - o.z) * inv.z;
-    t0 = mx(t0, mn(lo, hi));
-    t1 = mn(t1, mx(lo, hi));
-    return t0 <= t1;
-}
 
 /* The chord of the ray segment through the beam segment's cylinder of radius R
  * (|x(s) - beam line| <= R and the projection s_b(s) = s_b + (s - s_r) cos in [0, L]);
@@ -297,6 +522,7 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     if (u > t->radius)
         return 0;
     h->b = b;
+    h->index = t->order[p->beam];
     h->s_r = s_r;
     h->s_b = s_b;
     h->u = u;
@@ -318,6 +544,7 @@ static int near_point(const struct beam_bvh *t, const struct beam_query *q, cons
     if (u2 > t->radius * t->radius)
         return 0;
     h->b = b;
+    h->index = t->order[p->beam];
     h->s_r = h->s_lo = h->s_hi = s_r;
     h->s_b = 0;
     h->u = sqrt(fmax(0.0, u2));
@@ -325,30 +552,182 @@ static int near_point(const struct beam_bvh *t, const struct beam_query *q, cons
     return 1;
 }
 
+/* ---------------------------------------------------------------- 4 lanes */
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+typedef __m128 f4;
+static inline f4 f4_set(float x) { return _mm_set1_ps(x); }
+static inline f4 f4_load(const float *p) { return _mm_loadu_ps(p); }
+static inline f4 f4_add(f4 a, f4 b) { return _mm_add_ps(a, b); }
+static inline f4 f4_sub(f4 a, f4 b) { return _mm_sub_ps(a, b); }
+static inline f4 f4_mul(f4 a, f4 b) { return _mm_mul_ps(a, b); }
+static inline f4 f4_min(f4 a, f4 b) { return _mm_min_ps(a, b); }
+static inline f4 f4_max(f4 a, f4 b) { return _mm_max_ps(a, b); }
+static inline f4 f4_abs(f4 a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
+/* bit k set where a[k] <= b[k] */
+static inline int f4_le(f4 a, f4 b) { return _mm_movemask_ps(_mm_cmple_ps(a, b)); }
+#else
+typedef struct {
+    float v[4];
+} f4;
+#define F4_MAP(expr)                                                                                                   \
+    f4 r;                                                                                                              \
+    for (int k = 0; k < 4; k++)                                                                                        \
+        r.v[k] = (expr);                                                                                               \
+    return r
+static inline f4 f4_set(float x) { F4_MAP(x); }
+static inline f4 f4_load(const float *p) { F4_MAP(p[k]); }
+static inline f4 f4_add(f4 a, f4 b) { F4_MAP(a.v[k] + b.v[k]); }
+static inline f4 f4_sub(f4 a, f4 b) { F4_MAP(a.v[k] - b.v[k]); }
+static inline f4 f4_mul(f4 a, f4 b) { F4_MAP(a.v[k] * b.v[k]); }
+static inline f4 f4_min(f4 a, f4 b) { F4_MAP(a.v[k] < b.v[k] ? a.v[k] : b.v[k]); }
+static inline f4 f4_max(f4 a, f4 b) { F4_MAP(a.v[k] > b.v[k] ? a.v[k] : b.v[k]); }
+static inline f4 f4_abs(f4 a) { F4_MAP(fabsf(a.v[k])); }
+static inline int f4_le(f4 a, f4 b)
+{
+    int m = 0;
+    for (int k = 0; k < 4; k++)
+        m |= (a.v[k] <= b.v[k]) << k;
+    return m;
+}
+#endif
+
+/* The query's ray in float, broadcast to 4 lanes. */
+struct ray4 {
+    f4 ox, oy, oz, dx, dy, dz, ix, iy, iz;
+    f4 lo_x, lo_y, lo_z, hi_x, hi_y, hi_z; /* o -/+ the query's margin (boxes grown by it) */
+    f4 s_max, t_min, zero, one;
+    f4 r_m;   /* R grown by its rounding and the margin */
+    f4 eps;   /* relative rounding of the float tests, per metre of |dd|_1 */
+};
+
+/* Bit k set where the ray segment meets child box k (each grown by the query margin). */
+static inline int slab4(const struct beam_bvh_wide *n, const struct ray4 *r)
+{
+    f4 lo = f4_mul(f4_sub(f4_load(n->lo[0]), r->lo_x), r->ix), hi = f4_mul(f4_sub(f4_load(n->hi[0]), r->hi_x), r->ix);
+    f4 t0 = f4_max(r->t_min, f4_min(lo, hi)), t1 = f4_min(r->s_max, f4_max(lo, hi));
+    lo = f4_mul(f4_sub(f4_load(n->lo[1]), r->lo_y), r->iy);
+    hi = f4_mul(f4_sub(f4_load(n->hi[1]), r->hi_y), r->iy);
+    t0 = f4_max(t0, f4_min(lo, hi));
+    t1 = f4_min(t1, f4_max(lo, hi));
+    lo = f4_mul(f4_sub(f4_load(n->lo[2]), r->lo_z), r->iz);
+    hi = f4_mul(f4_sub(f4_load(n->hi[2]), r->hi_z), r->iz);
+    t0 = f4_max(t0, f4_min(lo, hi));
+    t1 = f4_min(t1, f4_max(lo, hi));
+    return f4_le(t0, t1) & ((1 << n->n) - 1);
+}
+
+/* Lanes of a packet whose pieces may pass the query's test: a superset, since every
+ * comparison is widened by a bound on its float rounding (slack = eps |dd|_1 + margin,
+ * dd = piece start - ray origin), so the double test that follows decides alone. */
+static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind)
+{
+    f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
+    int valid = (1 << p->n) - 1;
+    f4 slack = f4_mul(r->eps, f4_add(f4_add(f4_abs(ddx), f4_abs(ddy)), f4_add(f4_abs(ddz), r->one)));
+    if (kind == BEAM_QUERY_POINT) {
+        /* the point's projection on the ray inside the segment, its distance <= R */
+        f4 s = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
+        f4 cx = f4_sub(f4_mul(ddy, r->dz), f4_mul(ddz, r->dy));
+        f4 cy = f4_sub(f4_mul(ddz, r->dx), f4_mul(ddx, r->dz));
+        f4 cz = f4_sub(f4_mul(ddx, r->dy), f4_mul(ddy, r->dx));
+        f4 u2 = f4_add(f4_add(f4_mul(cx, cx), f4_mul(cy, cy)), f4_mul(cz, cz));
+        f4 rr = f4_add(r->r_m, slack);
+        return valid & f4_le(u2, f4_mul(rr, rr)) & f4_le(f4_sub(r->zero, slack), s) &
+               f4_le(s, f4_add(r->s_max, slack));
+    }
+    f4 bx = f4_load(p->dx), by = f4_load(p->dy), bz = f4_load(p->dz);
+    f4 cx = f4_sub(f4_mul(r->dy, bz), f4_mul(r->dz, by));
+    f4 cy = f4_sub(f4_mul(r->dz, bx), f4_mul(r->dx, bz));
+    f4 cz = f4_sub(f4_mul(r->dx, by), f4_mul(r->dy, bx));
+    f4 sin2 = f4_add(f4_add(f4_mul(cx, cx), f4_mul(cy, cy)), f4_mul(cz, cz));
+    f4 e = f4_add(f4_add(f4_mul(ddx, cx), f4_mul(ddy, cy)), f4_mul(ddz, cz));
+#if defined(__SSE2__)
+    f4 sin_t = _mm_sqrt_ps(sin2);
+#else
+    f4 sin_t;
+    for (int k = 0; k < 4; k++)
+        sin_t.v[k] = sqrtf(sin2.v[k]);
+#endif
+    /* u sin = |dd . c| <= R sin */
+    int near = f4_le(f4_abs(e), f4_add(f4_mul(r->r_m, sin_t), slack));
+    if (kind == BEAM_QUERY_CHORD)
+        return valid & near;
+    /* 1D: the closest points inside both segments, on sin^2-scaled parameters */
+    f4 cw = f4_add(f4_add(f4_mul(r->dx, bx), f4_mul(r->dy, by)), f4_mul(r->dz, bz));
+    f4 dw = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
+    f4 db = f4_add(f4_add(f4_mul(ddx, bx), f4_mul(ddy, by)), f4_mul(ddz, bz));
+    f4 num_r = f4_sub(dw, f4_mul(cw, db)), num_b = f4_sub(f4_mul(cw, dw), db);
+    f4 len = f4_load(p->len), neg = f4_sub(r->zero, slack);
+    f4 hi_b = f4_add(f4_mul(len, sin2), f4_add(slack, f4_mul(r->eps, len)));
+    f4 hi_r = f4_add(f4_mul(r->s_max, sin2), f4_add(slack, f4_mul(r->eps, f4_min(r->s_max, f4_set(1e3f)))));
+    int inside = f4_le(neg, num_b) & f4_le(num_b, hi_b) & f4_le(neg, num_r) & f4_le(num_r, hi_r);
+    return valid & near & inside;
+}
+
+/* Test the queued candidates exactly and report the hits, in queue order. Returns 0. */
+static int flush(const struct beam_bvh *t, const struct beam_query *q, const int *queue, int nq, beam_visit_fn visit,
+                 void *ctx)
+{
+    for (int i = 0; i < nq; i++) {
+        const struct beam_piece *p = &t->pieces[queue[i]];
+        struct beam_hit h;
+        if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, p, &h) : closest(t, q, p, &h))
+            visit(ctx, &h);
+    }
+    return 0;
+}
+
+#ifdef BVH_STATS
+long bvh_stats[4];
+#endif
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)
 {
-    if (!t->n_nodes || !(q->s_max > 0))
+    if (!t->n_wide || !(q->s_max > 0))
         return;
-    vec3 inv = v3(1.0 / away_from_zero(q->d.x), 1.0 / away_from_zero(q->d.y), 1.0 / away_from_zero(q->d.z));
-    int stack[STACK], sp = 0;
+    /* the data's margin (built into the boxes) plus the query's: float rounding of o */
+    double o_max = fmax(fabs(q->o.x), fmax(fabs(q->o.y), fabs(q->o.z)));
+    float m = t->margin + (float)(1e-6 * o_max), s_max = (float)fmin(q->s_max, 1e30);
+    f4 ox = f4_set((float)q->o.x), oy = f4_set((float)q->o.y), oz = f4_set((float)q->o.z), mq = f4_set(m);
+    struct ray4 r = {ox, oy, oz, f4_set((float)q->d.x), f4_set((float)q->d.y), f4_set((float)q->d.z),
+                     f4_set((float)(1.0 / away_from_zero(q->d.x))), f4_set((float)(1.0 / away_from_zero(q->d.y))),
+                     f4_set((float)(1.0 / away_from_zero(q->d.z))), f4_add(ox, mq), f4_add(oy, mq), f4_add(oz, mq),
+                     f4_sub(ox, mq), f4_sub(oy, mq), f4_sub(oz, mq), f4_set(s_max + m), f4_set(-m), f4_set(0.0f),
+                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m), f4_set(4e-6f)};
+    /* candidates wait in a small queue, their beams prefetched, so that the memory
+     * reads of several candidates overlap */
+    int queue[QUEUE], nq = 0;
+    int stack[WIDE_STACK], sp = 0;
     stack[sp++] = 0;
     while (sp > 0) {
-        const struct beam_bvh_node *n = &t->nodes[stack[--sp]];
-        if (!slab(&n->box, q->o, inv, q->s_max))
-            continue;
-        if (n->count == 0) {
-            stack[sp++] = n->right;
-            stack[sp++] = n->first;
-            continue;
-        }
-        for (int i = n->first; i < n->first + n->count; i++) {
-            const struct beam_piece *p = &t->pieces[i];
-            const struct beam *b = &t->beams[p->beam];
-            struct beam_hit h;
-            if (b->medium != q->medium || b->events > q->max_events)
+        const struct beam_bvh_wide *n = &t->wide[stack[--sp]];
+        int hit = slab4(n, &r);
+        while (hit) {
+            int k = __builtin_ctz((unsigned)hit);
+            hit &= hit - 1;
+            if (n->child[k] >= 0) {
+                stack[sp++] = n->child[k];
                 continue;
-            if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, p, &h) : closest(t, q, p, &h))
-                visit(ctx, &h);
+            }
+            const struct beam_bvh_packet *pk = &t->packets[-n->child[k] - 1];
+            for (int j = 0; j < n->count[k]; j++, pk++) {
+                int c = candidates4(pk, &r, q->kind);
+                while (c) {
+                    int l = __builtin_ctz((unsigned)c);
+                    c &= c - 1;
+                    if (pk->medium[l] != q->medium || pk->events[l] > q->max_events)
+                        continue;
+                    const char *b = (const char *)&t->beams[pk->beam[l]];
+                    __builtin_prefetch(b);
+                    __builtin_prefetch(b + 64);
+                    __builtin_prefetch(b + sizeof(struct beam) - 1);
+                    queue[nq++] = pk->piece[l];
+                }
+                if (nq > QUEUE - 4)
+                    nq = flush(t, q, queue, nq, visit, ctx);
+            }
         }
     }
+    flush(t, q, queue, nq, visit, ctx);
 }

@@ -3,8 +3,13 @@
  *
  * Each beam is diced into up to BVH_MAX_PIECES pieces of about 4 R so that the
  * axis-aligned boxes (each piece's segment inflated by R) stay tight for oblique beams.
- * The tree is a binned-SAH BVH rebuilt each iteration into arrays that are reused, not
- * freed. A query walks the tree with a fixed stack (no allocation) and reports every
+ * Only the part of a beam that can still be seen is diced (beam_bvh_build's span
+ * callback: e.g. the times that can reach the film's window). The tree is a binned-SAH
+ * binary BVH, collapsed into a 4-wide tree of single-precision boxes whose leaves hold
+ * packets of 4 pieces in SIMD layout; it is rebuilt each iteration into arrays that are
+ * reused, not freed. A query walks the wide tree with a fixed stack (no allocation),
+ * tests 4 boxes or 4 pieces at once in single precision with a margin that covers its
+ * rounding, and confirms each candidate in double precision; it reports every
  * beam whose closest approach to the ray segment lies within R, with both closest points
  * inside their segments (1D), or whose cylinder of radius R the ray segment crosses (2D);
  * a beam is reported at most once (by the piece that holds the beam point of the closest
@@ -25,15 +30,26 @@ struct beam_piece {
     double t0, t1;   /* the piece covers beam parameters [t0, t1) */
 };
 
+/* The binary build tree (scratch): node i covers pieces [lo, lo + n). */
 struct beam_bvh_node {
     bbox box;
     int first;       /* interior: index of the left child; leaf: first piece */
     int count;       /* 0 for interior nodes */
     int right;       /* interior: index of the right child */
+    int lo, n;       /* the pieces under the node */
 };
 
+struct beam_bvh_wide;   /* 4-wide query node (beam_bvh.c) */
+struct beam_bvh_packet; /* 4 pieces in SIMD layout (beam_bvh.c) */
+
 struct beam_bvh {
-    const struct beam *beams;  /* borrowed, for the queries */
+    const struct beam *src;    /* the beams built over (borrowed) */
+    struct beam *beams;        /* the beams that have pieces, copied in the order the
+                                  tree stores them (queries read them in that order) */
+    int *order;                /* beams[i] is src[order[i]] */
+    size_t n_beams, cap_beams, cap_order;
+    int *remap;                /* build scratch: src index -> beams index */
+    size_t cap_remap;
     double radius;             /* R the boxes are inflated by */
     struct beam_bvh_node *nodes;
     size_t n_nodes, cap_nodes;
@@ -42,7 +58,16 @@ struct beam_bvh {
     bbox *boxes;               /* build scratch, per piece */
     vec3 *centroids;
     size_t cap_boxes, cap_centroids;
+    struct beam_bvh_wide *wide; /* the query tree: node 0 is the root */
+    size_t n_wide, cap_wide;
+    struct beam_bvh_packet *packets;
+    size_t n_packets, cap_packets;
+    float margin;              /* single-precision slack of the tests, metres */
 };
+
+/* The part [*t0, *t1] of beam b (parameters, metres along it) that can contribute; 0 if
+ * none. NULL span: the whole beam. */
+typedef int (*beam_span_fn)(void *user, const struct beam *b, double *t0, double *t1);
 
 /* What a query asks for (the estimators of Jarosz et al. 2011 / 2008):
  * BEAM_QUERY_1D    the closest points of the two lines, both inside their segments,
@@ -65,7 +90,8 @@ struct beam_query {
 };
 
 struct beam_hit {
-    const struct beam *b;
+    const struct beam *b; /* the BVH's copy of the beam */
+    int index;            /* its index in the beams the BVH was built over */
     double s_r;        /* closest point on the ray (line) */
     double s_b;        /* closest point on the beam (line); 0 for points */
     double u;          /* distance between the two lines, or of the point to the ray (<= R) */
@@ -80,6 +106,11 @@ void beam_bvh_fini(struct beam_bvh *t);
 /* Build over beams[0 .. n) (borrowed until the next build) with radius R > 0, using up to
  * `threads` threads (the tree is the same for any count). PTPB_ERR_MEMORY on failure. */
 ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads);
+/* The same, with each beam limited by span (may be NULL: whole beams) to the parameters
+ * that can contribute; a 1D or point query then never reports a closest approach outside
+ * them (2D chords are reported whole when their middle lies in the span). */
+ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads,
+                                 beam_span_fn span, void *span_user);
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx);
 /* Bytes held (capacity). */
 size_t beam_bvh_bytes(const struct beam_bvh *t);
