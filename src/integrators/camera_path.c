@@ -1,0 +1,119 @@
+/* camera_path.c - the photon methods' camera paths (camera_path.h), from the camera
+ * through specular chains (mirror, dielectric: weights with radiance_scale; null
+ * boundaries) to the first diffuse surface, where the surface kernel gathers the surface
+ * photons within R_s; area lights seen through the chain are added. Along every medium
+ * segment [0, s_surface) the medium kernel gathers the beams of the same medium within R
+ * (the beam BVH query of the kernel's kind). max_bounces counts events as the path tracer
+ * does: beams after k events are used by camera paths with s specular events when
+ * k + 1 + s <= max_bounces. Unwarp leaves out the camera part of the time. */
+#include <math.h>
+
+#include "core/units.h"
+#include "film/film.h"
+#include "integrators/camera_path.h"
+#include "integrators/integrator.h"
+#include "integrators/kernels/kernel.h"
+#include "integrators/transport.h"
+#include "photons/beam_bvh.h"
+#include "photons/surface_photons.h"
+#include "scene/scene.h"
+
+void camera_path_deposit(const struct cam *c, double opl, rgb v, int light)
+{
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    film_deposit(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile);
+}
+
+/* A density-estimate contribution: a pulse (histogram) or a temporal box of half-width T. */
+void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light)
+{
+    if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
+        double u1 = rng_uniform(c->r), u2 = rng_uniform(c->r);
+        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile, c->tkernel,
+                            c->T, u1, u2);
+        return;
+    }
+    camera_path_deposit(c, opl, v, light);
+}
+
+static void trace_camera(const struct cam *c, double u, double v)
+{
+    const struct ptpb_scene *s = c->s;
+    vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
+    struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
+    rgb beta = rgb_gray(1.0);
+    double opl = 0.0;
+    int events = 0;
+    for (int guard = 0; guard < 10000; guard++) {
+        struct hit h;
+        int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
+        double t_hit = hit ? h.t : INFINITY;
+        /* the beam estimate along the medium segment */
+        if (reg.medium >= 0) {
+            const struct medium *m = &s->media[reg.medium];
+            if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
+                struct segment g = {c, m, w, beta, opl, reg.eta};
+                const beam_visit_fn visit = c->kernel->visit;
+                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events, c->kernel->query};
+                beam_bvh_query(c->bvh, &q, visit, &g);
+            }
+            beta = rgb_mul(beta, medium_transmittance(m, t_hit));
+        }
+        if (!hit || rgb_is_black(beta))
+            return;
+        opl += reg.eta * h.t;
+        /* an area light seen through the specular chain */
+        const struct shape *sh = &s->shapes[h.shape];
+        if (sh->light >= 0) {
+            rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
+            camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
+        }
+        /* the path ends at the first diffuse surface, with the surface photon estimate */
+        const struct bsdf *b = &s->bsdfs[sh->bsdf];
+        if (!bsdf_is_delta(b)) {
+            if (c->grid && events + 1 <= c->max_bounces) {
+                struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
+                photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
+            }
+            return;
+        }
+        if (b->type != BSDF_NULL) {
+            if (events + 1 > c->max_bounces)
+                return;
+            events++;
+        }
+        struct bsdf_sample bs;
+        if (!bsdf_sample(b, h.n, v3_neg(w), rng_uniform(c->r), rng_uniform(c->r), &bs))
+            return;
+        beta = rgb_mul(beta, bs.weight);
+        if (bs.transmit)
+            region_cross(s, sh, v3_dot(bs.wi, h.n) < 0, &reg);
+        o = offset_origin(h.p, h.n, bs.wi);
+        w = bs.wi;
+        if (b->type != BSDF_NULL) {
+            double f = russian_roulette(events, c->rr_depth, beta, c->r);
+            if (!(f > 0))
+                return;
+            beta = rgb_scale(beta, f);
+        }
+        if (rgb_is_black(beta))
+            return;
+    }
+}
+
+/* One camera sample of pixel (px, py) against the current beams (render_samples). */
+static void sample(const void *user, int px, int py, rng *r, double u, double v)
+{
+    struct cam c = *(const struct cam *)user;
+    c.px = px;
+    c.py = py;
+    c.r = r;
+    trace_camera(&c, u, v);
+}
+
+/* Camera samples k0 .. k1 of every pixel against the current beams. Returns 1 if stopped. */
+int camera_path_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1)
+{
+    return render_samples(ctx, base->film, k0, k1, sample, base, NULL, NULL);
+}

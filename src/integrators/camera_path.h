@@ -1,0 +1,73 @@
+/* camera_path.h - the camera paths shared by the photon-based methods (photon_beams.c):
+ * same pixel sampling and (seed, pixel, sample) streams as the path tracer; they follow
+ * specular chains and end at the first diffuse surface. Along every medium segment the
+ * medium kernel (kernels/kernel.h) gathers the iteration's beams, and at the diffuse end
+ * vertex the surface kernel gathers its surface photons; both deposit through
+ * camera_path_deposit_kernel. Depends on the kernel interface only, never on a kernel. */
+#ifndef PTPB_INTEGRATORS_CAMERA_PATH_H
+#define PTPB_INTEGRATORS_CAMERA_PATH_H
+
+#include "core/rng.h"
+#include "core/spectrum.h"
+#include "core/vec.h"
+#include "film/temporal.h"
+
+struct ptpb_scene;
+struct ptpb_film;
+struct beam_bvh;
+struct photon_grid;
+struct medium;
+struct bsdf;
+struct estimator_kernel;
+struct render_context;
+
+/* One iteration's camera paths: the scene, film, gathered data and kernel settings
+ * (borrowed), plus the pixel and stream of the sample being traced. */
+struct cam {
+    const struct ptpb_scene *s;
+    struct ptpb_film *film;
+    const struct beam_bvh *bvh;
+    const struct photon_grid *grid; /* surface photons (NULL: none) */
+    double R;        /* kernel radius, metres */
+    double R_s;      /* surface photon radius, metres */
+    int surface_smooth; /* 2D Epanechnikov surface kernel (else box) */
+    double T;        /* temporal kernel half-width, ns (0: histogram) */
+    enum temporal_kernel tkernel;
+    const struct estimator_kernel *kernel;  /* the medium kernel */
+    const struct estimator_kernel *surface; /* the surface photon kernel */
+    int footprint_exact, long_beams, unwarp, max_bounces, rr_depth;
+    int px, py;
+    rng *r;
+};
+
+/* One medium segment of a camera path, for the medium kernels' visitors. */
+struct segment {
+    const struct cam *c;
+    const struct medium *m;
+    vec3 w;          /* ray direction, away from the camera */
+    rgb beta;        /* camera throughput at the segment start */
+    double opl;      /* camera -> segment start, metres */
+    double eta;
+};
+
+/* One diffuse camera vertex, for the surface kernels' visitors. */
+struct gather {
+    const struct cam *c;
+    const struct bsdf *b;
+    vec3 n, wo;
+    rgb beta;
+    double opl;
+};
+
+/* A contribution v of light `light` arriving at optical path length opl (metres) after
+ * emission: a pulse into its time bin (skipped if black or not finite). */
+void camera_path_deposit(const struct cam *c, double opl, rgb v, int light);
+/* A density-estimate contribution: a pulse (histogram) or, with c->T > 0, spread by the
+ * temporal kernel of half-width T (two numbers from c->r). */
+void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light);
+
+/* Camera samples k0 .. k1 of every pixel against base's beams and photons (render_samples;
+ * base is copied per sample). Returns 1 if stopped. */
+int camera_path_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1);
+
+#endif
