@@ -279,6 +279,25 @@ static void test_media_and_lights(void)
     ptpb_scene_destroy(s);
 }
 
+/* Methods with settings of their own parse them once, at load, into integrator.settings. */
+static void test_method_settings(void)
+{
+    static const char *const types[] = {"progressive_photon_beams", "photon_beams", "photon_points", "ptpt"};
+    for (int i = 0; i < 4; i++) {
+        static const char json[] = "{\"primitives\": [{\"type\": \"sphere\"}, {\"type\": \"spot\", \"emission\": 1}],"
+                                   " \"camera\": {\"resolution\": [8, 8]}, \"integrator\": {\"iterations\": 3}}";
+        char ov[64];
+        snprintf(ov, sizeof ov, "integrator.type=%s", types[i]);
+        const char *ovs[] = {ov};
+        ptpb_scene *s = NULL;
+        CHECK(load_text(json, ovs, 1, &s, NULL) == PTPB_OK);
+        if (!s)
+            continue;
+        CHECK(s->integrator.settings != NULL);
+        ptpb_scene_destroy(s);
+    }
+}
+
 static void test_defaults(void)
 {
     ptpb_scene *s = NULL;
@@ -294,6 +313,7 @@ static void test_defaults(void)
     CHECK(strcmp(s->integrator.type, "transient_path_tracer") == 0);
     CHECK(s->integrator.max_bounces == 64 && s->integrator.rr_depth == 5);
     CHECK(s->integrator.json == NULL);
+    CHECK(s->integrator.settings == NULL); /* the path tracer has no settings of its own */
     CHECK(!s->transient.enabled && s->transient.bins == 1);
     CHECK(s->camera.width == 512 && s->camera.height == 512 && s->camera.medium == -1);
     CHECK_NEAR(s->camera.fov_deg, 45, 0);
@@ -446,6 +466,7 @@ int main(void)
     test_rotation_order();
     test_media_and_lights();
     test_defaults();
+    test_method_settings();
     test_overrides();
     test_warnings();
     test_errors();

@@ -50,13 +50,17 @@ struct integrator_desc {
     /* NULL-terminated keys of the "integrator" object this method reads beyond the common
      * ones (type, max_bounces, rr_depth); the loader warns about any other key. */
     const char *const *keys;
-    /* Render into film (sums + sample counts; the driver calls film_finish). Sets
-     * film->interrupted when stopped early. */
+    /* Render into film (sums + sample counts; the driver calls film_finish) with the
+     * settings parse stored in scene->integrator.settings. Sets film->interrupted when
+     * stopped early. */
     ptpb_status (*render)(struct ptpb_scene *scene, struct ptpb_film *film,
                           const struct render_context *ctx);
-    /* Optional: validate the method's keys when the scene is loaded (errors name the
-     * file and the JSON path, like the loader's). NULL = nothing to check. */
-    ptpb_status (*check)(const struct ptpb_scene *scene);
+    /* Optional: read and validate the method's keys once, when the scene is loaded (errors
+     * name the file and the JSON path, like the loader's), into a new settings struct
+     * *out (malloc'd, no pointers inside: the scene takes ownership, keeps it as
+     * scene->integrator.settings and frees it with free()). On failure *out is left
+     * unchanged. NULL = the method has no settings of its own. */
+    ptpb_status (*parse)(const struct ptpb_scene *scene, void **out);
 };
 
 const struct integrator_desc *integrator_find(const char *name);

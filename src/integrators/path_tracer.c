@@ -27,10 +27,12 @@
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "core/params.h"
+#include "core/status.h"
 #include "core/units.h"
 #include "film/temporal.h"
 #include "integrators/integrator.h"
@@ -387,6 +389,7 @@ const struct integrator_desc integrator_transient_path_tracer = {
 static const char *const ptpt_keys[] = {"iterations", "spp_per_iteration", "time_bandwidth", "alpha", "kernel",
                                          "progressive", NULL};
 
+/* Parsed once, at scene load (ptpt_parse), and kept as scene->integrator.settings. */
 struct ptpt_settings {
     int iterations, spp_per_iteration, progressive;
     double time_bandwidth_ns, alpha;
@@ -413,18 +416,24 @@ static ptpb_status ptpt_settings(const struct ptpb_scene *s, struct ptpt_setting
     return PTPB_OK;
 }
 
-static ptpb_status ptpt_check(const struct ptpb_scene *s)
+/* The scene loader's hook (integrator_desc.parse): PTPT's settings, once. */
+static ptpb_status ptpt_parse(const struct ptpb_scene *s, void **out)
 {
-    struct ptpt_settings o;
-    return ptpt_settings(s, &o);
+    struct ptpt_settings *o = malloc(sizeof *o);
+    if (!o)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory", s->path);
+    ptpb_status st = ptpt_settings(s, o);
+    if (st != PTPB_OK) {
+        free(o);
+        return st;
+    }
+    *out = o;
+    return PTPB_OK;
 }
 
 static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    struct ptpt_settings o;
-    ptpb_status st = ptpt_settings(s, &o);
-    if (st != PTPB_OK)
-        return st;
+    const struct ptpt_settings o = *(const struct ptpt_settings *)s->integrator.settings;
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           1, o.kernel, o.time_bandwidth_ns};
     struct progressive sched;
@@ -455,5 +464,5 @@ const struct integrator_desc integrator_ptpt = {
     "progressive transient path tracing with temporal kernel density estimation (Jarabo et al. 2014)",
     ptpt_keys,
     ptpt_render,
-    ptpt_check,
+    ptpt_parse,
 };

@@ -83,11 +83,14 @@ enum pb_method {
     PB_POINTS,      /* photon_points: progressive volumetric photon points, space-time kernel */
 };
 
+/* Parsed once, at scene load (parse_method), and kept as scene->integrator.settings. */
 struct pb_settings {
+    enum pb_method method;
     int iterations, photons, spp;
     double radius, surface_radius, alpha, time_bandwidth, beta_t;
     int progressive, long_beams, surface_photons;
-    const struct estimator_kernel *kernel; /* the medium kernel (kernels/kernel.h) */
+    const struct estimator_kernel *kernel;  /* the medium kernel (kernels/kernel.h) */
+    const struct estimator_kernel *surface; /* the surface photon kernel */
     int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
     enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
     int surface_smooth;           /* surface photons: 2D Epanechnikov kernel (else box) */
@@ -151,6 +154,7 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     const struct transient_settings *ts = &s->transient;
     double bin_ns = ts->enabled && ts->bins > 0 ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : 0.0;
     ptpb_status st;
+    o->method = method;
     o->long_beams = 0;
     if ((st = params_int(&p, "iterations", 16, 1, &o->iterations)) ||
         (st = params_int(&p, "photons_per_iteration", 10000, 1, &o->photons)) ||
@@ -177,6 +181,7 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         return params_error(&p, "temporal_kernel", "expected \"box\" or \"epanechnikov\", got \"%s\"", tk);
     /* photon points: the point kernel; else a beam x beam kernel named by "kernel" */
     o->kernel = estimator_kernel_find(kernel);
+    o->surface = estimator_kernel_find("surface");
     if (!o->kernel || o->kernel->domain != ESTIMATOR_MEDIUM || o->kernel->points != points)
         return params_error(&p, "kernel", "expected \"1d\" or \"2d\" (beam x beam), got \"%s\"", kernel);
     o->footprint_exact = strcmp(footprint, "exponential") == 0;
@@ -197,16 +202,13 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
 
 static const char *const method_names[] = {"progressive_photon_beams", "photon_beams", "photon_points"};
 
-static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx,
-                                 enum pb_method method)
+static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    struct pb_settings set;
-    ptpb_status st = parse_settings(s, method, &set);
-    if (st != PTPB_OK)
-        return st;
-    struct photon_settings ps = {set.photons, s->integrator.max_bounces, s->integrator.rr_depth, set.long_beams,
-                                 set.surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY,
-                                 set.kernel->points};
+    const struct pb_settings *set = s->integrator.settings;
+    ptpb_status st;
+    struct photon_settings ps = {set->photons, s->integrator.max_bounces, s->integrator.rr_depth, set->long_beams,
+                                 set->surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY,
+                                 set->kernel->points};
     struct photon_tracer pt;
     if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
         return st;
@@ -215,29 +217,29 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     struct photon_grid grid;
     photon_grid_init(&grid);
     struct progressive sched, sched_s;
-    double beta_t = set.time_bandwidth > 0 ? set.beta_t : 0.0;
+    double beta_t = set->time_bandwidth > 0 ? set->beta_t : 0.0;
     /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
-    double beta_r = estimator_kernel_beta_r(set.kernel, beta_t);
-    progressive_init(&sched, set.radius, set.time_bandwidth, set.alpha, beta_r, beta_t);
+    double beta_r = estimator_kernel_beta_r(set->kernel, beta_t);
+    progressive_init(&sched, set->radius, set->time_bandwidth, set->alpha, beta_r, beta_t);
     snprintf(film->method_settings, sizeof film->method_settings,
              "%s: iterations %d, light paths %d, spp %d per iteration, kernel %s, %s, %s footprint, R_1 %.6g m, "
              "surface R_1 %.6g m, T_1 %.6g ns (%s), alpha %.4g, beta_R %.4g, beta_T %.4g, progressive %d",
-             method_names[method], set.iterations, set.photons, set.spp, set.kernel->name,
-             set.kernel->points ? "points" : set.long_beams ? "long beams" : "short beams",
-             set.kernel->query == BEAM_QUERY_CHORD ? (set.footprint_exact ? "exponential" : "uniform") : "no", set.radius,
-             set.surface_radius, set.time_bandwidth,
-             set.time_bandwidth > 0 ? temporal_kernel_name(set.tkernel) : "histogram", set.alpha, beta_r, beta_t,
-             set.progressive);
+             method_names[set->method], set->iterations, set->photons, set->spp, set->kernel->name,
+             set->kernel->points ? "points" : set->long_beams ? "long beams" : "short beams",
+             set->kernel->query == BEAM_QUERY_CHORD ? (set->footprint_exact ? "exponential" : "uniform") : "no", set->radius,
+             set->surface_radius, set->time_bandwidth,
+             set->time_bandwidth > 0 ? temporal_kernel_name(set->tkernel) : "histogram", set->alpha, beta_r, beta_t,
+             set->progressive);
     /* the 2D surface kernel: R_s^2 takes the share of R */
-    const struct estimator_kernel *surface = estimator_kernel_find("surface");
-    progressive_init(&sched_s, set.surface_radius, 0.0, set.alpha, estimator_kernel_beta_r(surface, beta_t), 0.0);
-    struct cam base = {s, film, &bvh, set.surface_photons ? &grid : NULL, set.radius, set.surface_radius,
-                       set.surface_smooth, set.time_bandwidth, set.tkernel, set.kernel, surface, set.footprint_exact, set.long_beams, film->unwarp,
-                       s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, NULL};
+    progressive_init(&sched_s, set->surface_radius, 0.0, set->alpha, estimator_kernel_beta_r(set->surface, beta_t), 0.0);
+    struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
+                       set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
+                       set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
+                       s->integrator.rr_depth, 0, 0, NULL};
     struct progress prog;
-    progress_begin(&prog, set.iterations, "iterations", ctx->progress);
+    progress_begin(&prog, set->iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;
-    for (int it = 0; it < set.iterations && !stop && st == PTPB_OK; it++) {
+    for (int it = 0; it < set->iterations && !stop && st == PTPB_OK; it++) {
         if (render_should_stop(ctx)) {
             stop = 1;
             break;
@@ -251,11 +253,11 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
         base.R = sched.R;
         base.R_s = sched_s.R;
         base.T = sched.T;
-        stop = camera_path_pass(&base, ctx, it * set.spp, (it + 1) * set.spp);
+        stop = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
         done = it + 1;
         if (!stop)
             render_iteration_done(ctx, film, done);
-        if (set.progressive) {
+        if (set->progressive) {
             progressive_advance(&sched);
             progressive_advance(&sched_s);
         }
@@ -269,59 +271,50 @@ static ptpb_status render_method(struct ptpb_scene *s, struct ptpb_film *film, c
     return st;
 }
 
-static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+/* The scene loader's hook (integrator_desc.parse): the settings of one method, once. */
+static ptpb_status parse_method(const struct ptpb_scene *s, enum pb_method method, void **out)
 {
-    return render_method(s, film, ctx, PB_PROGRESSIVE);
+    struct pb_settings *o = malloc(sizeof *o);
+    if (!o)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory", s->path);
+    ptpb_status st = parse_settings(s, method, o);
+    if (st != PTPB_OK) {
+        free(o);
+        return st;
+    }
+    *out = o;
+    return PTPB_OK;
 }
 
-static ptpb_status render_classic(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
+static ptpb_status parse_progressive(const struct ptpb_scene *s, void **out)
 {
-    return render_method(s, film, ctx, PB_CLASSIC);
+    return parse_method(s, PB_PROGRESSIVE, out);
 }
 
-static ptpb_status render_points(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
-{
-    return render_method(s, film, ctx, PB_POINTS);
-}
+static ptpb_status parse_classic(const struct ptpb_scene *s, void **out) { return parse_method(s, PB_CLASSIC, out); }
 
-static ptpb_status check(const struct ptpb_scene *s)
-{
-    struct pb_settings o;
-    return parse_settings(s, PB_PROGRESSIVE, &o);
-}
-
-static ptpb_status check_classic(const struct ptpb_scene *s)
-{
-    struct pb_settings o;
-    return parse_settings(s, PB_CLASSIC, &o);
-}
-
-static ptpb_status check_points(const struct ptpb_scene *s)
-{
-    struct pb_settings o;
-    return parse_settings(s, PB_POINTS, &o);
-}
+static ptpb_status parse_points(const struct ptpb_scene *s, void **out) { return parse_method(s, PB_POINTS, out); }
 
 const struct integrator_desc integrator_progressive_photon_beams = {
     "progressive_photon_beams",
     "progressive transient photon beams, beam x beam 1D or 2D (Marco et al. 2019)",
     keys,
     render,
-    check,
+    parse_progressive,
 };
 
 const struct integrator_desc integrator_photon_beams = {
     "photon_beams",
     "non-progressive transient photon beams, beam x beam 2D, fixed radius (Marco et al. 2017)",
     keys,
-    render_classic,
-    check_classic,
+    render,
+    parse_classic,
 };
 
 const struct integrator_desc integrator_photon_points = {
     "photon_points",
     "progressive transient volumetric photon points, point x beam 2D with a temporal kernel (baseline)",
     point_keys,
-    render_points,
-    check_points,
+    render,
+    parse_points,
 };

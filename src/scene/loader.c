@@ -1175,7 +1175,7 @@ static ptpb_status interpret(struct loader *L)
         warn("%s: the scene has no light (it renders black)", L->file);
     TRY(scene_finalize(L->s));
     const struct integrator_desc *desc = integrator_find(L->s->integrator.type);
-    return desc->check ? desc->check(L->s) : PTPB_OK;
+    return desc->parse ? desc->parse(L->s, &L->s->integrator.settings) : PTPB_OK;
 }
 
 static ptpb_status load(const char *path, const char *const *overrides, int n_overrides,

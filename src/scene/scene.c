@@ -124,6 +124,7 @@ void ptpb_scene_destroy(ptpb_scene *scene)
     free(scene->bsdfs);
     free(scene->media);
     cJSON_Delete(scene->root);
+    free(scene->integrator.settings);
     free(scene->path);
     free(scene->dir);
     free(scene);

@@ -20,6 +20,8 @@ struct integrator_settings {
     int max_bounces;      /* scattering events (surface or medium) per path; 1 = single */
     int rr_depth;         /* Russian roulette starts after this many events */
     const cJSON *json;    /* the integrator object (borrowed from root) for method keys */
+    void *settings;       /* the method's settings, parsed once at load by its
+                             integrator_desc.parse (owned, free()); NULL if it has none */
 };
 
 struct renderer_settings {
