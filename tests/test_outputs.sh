@@ -34,11 +34,27 @@ assert np.isfinite(a).all()
 assert a.sum() > 0
 assert abs(m["in_window_fraction"] - 1.0) < 1e-5, m["in_window_fraction"]
 assert abs(m["time"]["bin_width_ns"] - 2.0) < 1e-12
-assert m["method_settings"].startswith("transient_path_tracer: spp 8"), m.get("method_settings")
+ms = m["method_settings"]
+assert ms["method"] == "transient_path_tracer" and ms["spp"] == 8 and ms["max_bounces"] == 1, ms
+assert ms["temporal_kernel"] == "histogram", ms
 PY
 else
   bad "/usr/bin/python3 with numpy is missing (tools/deps.sh installs python3-numpy)"
 fi
+
+# meta.json's method_settings: an object, numbers as numbers, units in the keys
+"$ptpb" render "$tmp/plane.json" -o "$tmp/ppb" --no-progress --quiet --frames-every 0 \
+  --set integrator.type=progressive_photon_beams --set integrator.iterations=2 \
+  --set integrator.photons_per_iteration=200 --set integrator.kernel=2d && ok || bad "ppb render failed"
+$py - "$tmp/ppb/meta.json" <<'PY' && ok || bad "method_settings of progressive_photon_beams"
+import json, sys
+ms = json.load(open(sys.argv[1]))["method_settings"]
+assert ms["method"] == "progressive_photon_beams" and ms["iterations"] == 2, ms
+assert ms["photons_per_iteration"] == 200 and ms["kernel"] == "2d" and ms["estimator"] == "beam x beam 2d", ms
+assert ms["footprint"] == "exponential" and ms["long_beams"] is False and ms["progressive"] is True, ms
+assert isinstance(ms["radius_m"], float) and ms["radius_m"] > 0, ms
+assert ms["time_bandwidth_ns"] == 0 and ms["temporal_kernel"] == "histogram" and ms["beta_r"] == 0.5, ms
+PY
 
 # Ctrl-C: a long render stops, writes what it has, marks it
 "$ptpb" render "$tmp/plane.json" -o "$tmp/int" --no-progress --quiet --set renderer.spp=100000000 &

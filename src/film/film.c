@@ -2,7 +2,9 @@
  * final division by sample counts. Bin j covers [t_min + j dt, t_min + (j + 1) dt). */
 #include "film/film.h"
 
+#include <assert.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "core/status.h"
@@ -38,6 +40,40 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
     }
     *out = f;
     return PTPB_OK;
+}
+
+static struct film_setting *add_setting(struct ptpb_film *f, const char *key, enum film_setting_type type)
+{
+    assert(f->n_method_settings < FILM_SETTINGS_MAX);
+    if (f->n_method_settings >= FILM_SETTINGS_MAX)
+        return NULL;
+    struct film_setting *e = &f->method_settings[f->n_method_settings++];
+    e->key = key;
+    e->type = type;
+    e->number = 0.0;
+    e->string[0] = 0;
+    return e;
+}
+
+void film_setting_number(struct ptpb_film *f, const char *key, double v)
+{
+    struct film_setting *e = add_setting(f, key, FILM_SETTING_NUMBER);
+    if (e)
+        e->number = v;
+}
+
+void film_setting_bool(struct ptpb_film *f, const char *key, int v)
+{
+    struct film_setting *e = add_setting(f, key, FILM_SETTING_BOOL);
+    if (e)
+        e->number = v != 0;
+}
+
+void film_setting_string(struct ptpb_film *f, const char *key, const char *v)
+{
+    struct film_setting *e = add_setting(f, key, FILM_SETTING_STRING);
+    if (e)
+        snprintf(e->string, sizeof e->string, "%s", v);
 }
 
 void ptpb_film_destroy(struct ptpb_film *f)

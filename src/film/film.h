@@ -26,6 +26,16 @@ struct transient_settings {
     int unwarp;           /* leave out the camera subpath's time */
 };
 
+/* One effective setting of the integrator, for meta.json's "method_settings" object. */
+enum film_setting_type { FILM_SETTING_NUMBER, FILM_SETTING_BOOL, FILM_SETTING_STRING };
+struct film_setting {
+    const char *key;           /* borrowed, static (a string literal); units in the name (_m, _ns) */
+    enum film_setting_type type;
+    double number;             /* NUMBER; BOOL: 0 or 1 */
+    char string[32];           /* STRING (truncated) */
+};
+#define FILM_SETTINGS_MAX 32
+
 struct ptpb_film {
     int width, height, bins;
     int windowed;          /* 1: bins cover [t_min, t_max); 0: one bin, all times */
@@ -40,7 +50,9 @@ struct ptpb_film {
     uint64_t seed;
     int threads;
     double in_window_fraction; /* sum of bins / steady, over the whole image */
-    char method_settings[512]; /* the integrator's effective (derived) settings, for meta.json */
+    /* the integrator's effective (derived) settings, in order, for meta.json */
+    struct film_setting method_settings[FILM_SETTINGS_MAX];
+    int n_method_settings;
 };
 
 size_t film_bytes(int width, int height, int bins);
@@ -55,6 +67,12 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
  * Falls back to film_deposit at the centre when the box has no width. */
 void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
                       const struct emission_profile *p);
+/* Record one effective setting of the integrator (film_setting): a number, a boolean or
+ * a string under key (borrowed: a string literal). Settings beyond FILM_SETTINGS_MAX are
+ * dropped (a debug assert). Not thread safe: call before or after rendering. */
+void film_setting_number(struct ptpb_film *f, const char *key, double v);
+void film_setting_bool(struct ptpb_film *f, const char *key, int v);
+void film_setting_string(struct ptpb_film *f, const char *key, const char *v);
 /* Divide sums by the sample counts (idempotent). */
 void film_finish(struct ptpb_film *f);
 

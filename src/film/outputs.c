@@ -321,6 +321,27 @@ static cJSON *meta_exposure(const ptpb_output_options *o, const struct exposure_
     return e;
 }
 
+/* The integrator's effective settings as one object: numbers as numbers, units in keys. */
+static cJSON *meta_method_settings(const struct ptpb_film *f)
+{
+    cJSON *o = cJSON_CreateObject();
+    for (int i = 0; i < f->n_method_settings; i++) {
+        const struct film_setting *e = &f->method_settings[i];
+        switch (e->type) {
+        case FILM_SETTING_NUMBER:
+            cJSON_AddNumberToObject(o, e->key, e->number);
+            break;
+        case FILM_SETTING_BOOL:
+            cJSON_AddBoolToObject(o, e->key, e->number != 0);
+            break;
+        case FILM_SETTING_STRING:
+            cJSON_AddStringToObject(o, e->key, e->string);
+            break;
+        }
+    }
+    return o;
+}
+
 static void meta_stats(cJSON *m, const struct ptpb_film *f)
 {
     cJSON_AddNumberToObject(m, "samples_per_pixel", mean_samples(f));
@@ -328,8 +349,8 @@ static void meta_stats(cJSON *m, const struct ptpb_film *f)
     add_u64(m, "seed", f->seed);
     cJSON_AddNumberToObject(m, "threads", f->threads);
     cJSON_AddBoolToObject(m, "interrupted", f->interrupted);
-    if (f->method_settings[0])
-        cJSON_AddStringToObject(m, "method_settings", f->method_settings);
+    if (f->n_method_settings > 0)
+        cJSON_AddItemToObject(m, "method_settings", meta_method_settings(f));
     cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);
 }
 

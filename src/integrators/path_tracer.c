@@ -26,7 +26,6 @@
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 
 #include "core/rng.h"
@@ -34,6 +33,7 @@
 #include "core/params.h"
 #include "core/status.h"
 #include "core/units.h"
+#include "film/film.h"
 #include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
@@ -349,9 +349,11 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           0, TEMPORAL_BOX, 0.0};
     int spp = s->renderer.spp, pass = pass_size(s->camera.width * s->camera.height), stop = 0;
-    snprintf(film->method_settings, sizeof film->method_settings,
-             "transient_path_tracer: spp %d, max_bounces %d, rr_depth %d, histogram time bins", spp,
-             s->integrator.max_bounces, s->integrator.rr_depth);
+    film_setting_string(film, "method", "transient_path_tracer");
+    film_setting_number(film, "spp", spp);
+    film_setting_number(film, "max_bounces", s->integrator.max_bounces);
+    film_setting_number(film, "rr_depth", s->integrator.rr_depth);
+    film_setting_string(film, "temporal_kernel", "histogram");
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
@@ -438,10 +440,16 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
                           1, o.kernel, o.time_bandwidth_ns};
     struct progressive sched;
     progressive_init(&sched, 0.0, o.time_bandwidth_ns, o.alpha, 0.0, o.progressive ? 1.0 : 0.0);
-    snprintf(film->method_settings, sizeof film->method_settings,
-             "ptpt: iterations %d x %d spp, kernel %s, T_1 %.6g ns, alpha %.4g, beta_T %g, max_bounces %d",
-             o.iterations, o.spp_per_iteration, temporal_kernel_name(o.kernel), o.time_bandwidth_ns, o.alpha,
-             o.progressive ? 1.0 : 0.0, s->integrator.max_bounces);
+    film_setting_string(film, "method", "ptpt");
+    film_setting_number(film, "iterations", o.iterations);
+    film_setting_number(film, "spp_per_iteration", o.spp_per_iteration);
+    film_setting_string(film, "temporal_kernel", temporal_kernel_name(o.kernel));
+    film_setting_number(film, "time_bandwidth_ns", o.time_bandwidth_ns);
+    film_setting_number(film, "alpha", o.alpha);
+    film_setting_number(film, "beta_t", o.progressive ? 1.0 : 0.0);
+    film_setting_bool(film, "progressive", o.progressive);
+    film_setting_number(film, "max_bounces", s->integrator.max_bounces);
+    film_setting_number(film, "rr_depth", s->integrator.rr_depth);
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
                    ctx->progress);

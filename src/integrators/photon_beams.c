@@ -60,12 +60,12 @@
  * kernels/kernel.h (beam_beam_1d.c, beam_beam_2d.c, point_beam_2d.c,
  * surface_photon_2d.c), chosen from the table in kernels/kernels.c. */
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "core/params.h"
 #include "core/status.h"
+#include "film/film.h"
 #include "film/temporal.h"
 #include "integrators/camera_path.h"
 #include "integrators/integrator.h"
@@ -202,6 +202,35 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
 
 static const char *const method_names[] = {"progressive_photon_beams", "photon_beams", "photon_points"};
 
+/* The effective settings, for meta.json's "method_settings" (units in the keys). */
+static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, const struct pb_settings *set,
+                            double beta_r, double beta_t)
+{
+    film_setting_string(film, "method", method_names[set->method]);
+    film_setting_number(film, "iterations", set->iterations);
+    film_setting_number(film, "photons_per_iteration", set->photons);
+    film_setting_number(film, "spp_per_iteration", set->spp);
+    film_setting_string(film, "kernel", set->kernel->key);
+    film_setting_string(film, "estimator", set->kernel->name);
+    if (!set->kernel->points)
+        film_setting_bool(film, "long_beams", set->long_beams);
+    if (set->kernel->query == BEAM_QUERY_CHORD)
+        film_setting_string(film, "footprint", set->footprint_exact ? "exponential" : "uniform");
+    film_setting_number(film, "radius_m", set->radius);
+    film_setting_bool(film, "surface_photons", set->surface_photons);
+    film_setting_number(film, "surface_radius_m", set->surface_radius);
+    film_setting_string(film, "surface_kernel", set->surface_smooth ? "epanechnikov" : "box");
+    film_setting_number(film, "time_bandwidth_ns", set->time_bandwidth);
+    film_setting_string(film, "temporal_kernel",
+                        set->time_bandwidth > 0 ? temporal_kernel_name(set->tkernel) : "histogram");
+    film_setting_number(film, "alpha", set->alpha);
+    film_setting_number(film, "beta_r", beta_r);
+    film_setting_number(film, "beta_t", beta_t);
+    film_setting_bool(film, "progressive", set->progressive);
+    film_setting_number(film, "max_bounces", s->integrator.max_bounces);
+    film_setting_number(film, "rr_depth", s->integrator.rr_depth);
+}
+
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     const struct pb_settings *set = s->integrator.settings;
@@ -221,15 +250,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
     double beta_r = estimator_kernel_beta_r(set->kernel, beta_t);
     progressive_init(&sched, set->radius, set->time_bandwidth, set->alpha, beta_r, beta_t);
-    snprintf(film->method_settings, sizeof film->method_settings,
-             "%s: iterations %d, light paths %d, spp %d per iteration, kernel %s, %s, %s footprint, R_1 %.6g m, "
-             "surface R_1 %.6g m, T_1 %.6g ns (%s), alpha %.4g, beta_R %.4g, beta_T %.4g, progressive %d",
-             method_names[set->method], set->iterations, set->photons, set->spp, set->kernel->name,
-             set->kernel->points ? "points" : set->long_beams ? "long beams" : "short beams",
-             set->kernel->query == BEAM_QUERY_CHORD ? (set->footprint_exact ? "exponential" : "uniform") : "no", set->radius,
-             set->surface_radius, set->time_bandwidth,
-             set->time_bandwidth > 0 ? temporal_kernel_name(set->tkernel) : "histogram", set->alpha, beta_r, beta_t,
-             set->progressive);
+    record_settings(film, s, set, beta_r, beta_t);
     /* the 2D surface kernel: R_s^2 takes the share of R */
     progressive_init(&sched_s, set->surface_radius, 0.0, set->alpha, estimator_kernel_beta_r(set->surface, beta_t), 0.0);
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
