@@ -252,7 +252,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     progressive_init(&sched, set->radius, set->time_bandwidth, set->alpha, beta_r, beta_t);
     record_settings(film, s, set, beta_r, beta_t);
     /* the 2D surface kernel: R_s^2 takes the share of R */
-    progressive_init(&sched_s, set->surface_radius, 0.0, set->alpha, estimator_kernel_beta_r(set->surface, beta_t), 0.0);
+    double beta_r_s = estimator_kernel_beta_r(set->surface, beta_t);
+    progressive_init(&sched_s, set->surface_radius, 0.0, set->alpha, beta_r_s, 0.0);
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,

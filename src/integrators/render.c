@@ -82,8 +82,8 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         return error_set(PTPB_ERR_SCENE, "%s: integrator.type: unknown integrator \"%s\"", s->path,
                          s->integrator.type);
     if (desc->parse && !s->integrator.settings)
-        return error_set(PTPB_ERR_SCENE, "%s: integrator: settings of \"%s\" not parsed (load the scene with ptpb_scene_load)",
-                         s->path, s->integrator.type);
+        return error_set(PTPB_ERR_SCENE, "%s: integrator: the settings of \"%s\" were not parsed (load the scene "
+                         "with ptpb_scene_load)", s->path, s->integrator.type);
     ptpb_status st = check_memory(s, opts);
     if (st != PTPB_OK)
         return st;
