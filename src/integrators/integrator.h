@@ -57,7 +57,7 @@ struct integrator_desc {
                           const struct render_context *ctx);
     /* Optional: read and validate the method's keys once, when the scene is loaded (errors
      * name the file and the JSON path, like the loader's), into a new settings struct
-     * *out (malloc'd, no pointers inside: the scene takes ownership, keeps it as
+     * *out (malloc'd, owning no memory of its own: the scene takes ownership, keeps it as
      * scene->integrator.settings and frees it with free()). On failure *out is left
      * unchanged. NULL = the method has no settings of its own. */
     ptpb_status (*parse)(const struct ptpb_scene *scene, void **out);

@@ -76,7 +76,7 @@
 #include "photons/surface_photons.h"
 #include "scene/scene.h"
 
-/* The three methods that share this file's camera paths. */
+/* The three methods that share this driver and the camera paths of camera_path.c. */
 enum pb_method {
     PB_PROGRESSIVE, /* progressive_photon_beams (Marco et al. 2019) */
     PB_CLASSIC,     /* photon_beams: non-progressive, 2D, fixed radius (Marco et al. 2017) */
