@@ -26,12 +26,14 @@
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <math.h>
-#include <stdio.h>
+#include <stdlib.h>
 
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "core/params.h"
+#include "core/status.h"
 #include "core/units.h"
+#include "film/film.h"
 #include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "integrators/transport.h"
@@ -347,9 +349,11 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           0, TEMPORAL_BOX, 0.0};
     int spp = s->renderer.spp, pass = pass_size(s->camera.width * s->camera.height), stop = 0;
-    snprintf(film->method_settings, sizeof film->method_settings,
-             "transient_path_tracer: spp %d, max_bounces %d, rr_depth %d, histogram time bins", spp,
-             s->integrator.max_bounces, s->integrator.rr_depth);
+    film_setting_string(film, "method", "transient_path_tracer");
+    film_setting_number(film, "spp", spp);
+    film_setting_number(film, "max_bounces", s->integrator.max_bounces);
+    film_setting_number(film, "rr_depth", s->integrator.rr_depth);
+    film_setting_string(film, "temporal_kernel", "histogram");
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
     double done = 0;
@@ -387,6 +391,7 @@ const struct integrator_desc integrator_transient_path_tracer = {
 static const char *const ptpt_keys[] = {"iterations", "spp_per_iteration", "time_bandwidth", "alpha", "kernel",
                                          "progressive", NULL};
 
+/* Parsed once, at scene load (ptpt_parse), and kept as scene->integrator.settings. */
 struct ptpt_settings {
     int iterations, spp_per_iteration, progressive;
     double time_bandwidth_ns, alpha;
@@ -413,26 +418,38 @@ static ptpb_status ptpt_settings(const struct ptpb_scene *s, struct ptpt_setting
     return PTPB_OK;
 }
 
-static ptpb_status ptpt_check(const struct ptpb_scene *s)
+/* The scene loader's hook (integrator_desc.parse): PTPT's settings, once. */
+static ptpb_status ptpt_parse(const struct ptpb_scene *s, void **out)
 {
-    struct ptpt_settings o;
-    return ptpt_settings(s, &o);
+    struct ptpt_settings *o = malloc(sizeof *o);
+    if (!o)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory", s->path);
+    ptpb_status st = ptpt_settings(s, o);
+    if (st != PTPB_OK) {
+        free(o);
+        return st;
+    }
+    *out = o;
+    return PTPB_OK;
 }
 
 static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
-    struct ptpt_settings o;
-    ptpb_status st = ptpt_settings(s, &o);
-    if (st != PTPB_OK)
-        return st;
+    const struct ptpt_settings o = *(const struct ptpt_settings *)s->integrator.settings;
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           1, o.kernel, o.time_bandwidth_ns};
     struct progressive sched;
     progressive_init(&sched, 0.0, o.time_bandwidth_ns, o.alpha, 0.0, o.progressive ? 1.0 : 0.0);
-    snprintf(film->method_settings, sizeof film->method_settings,
-             "ptpt: iterations %d x %d spp, kernel %s, T_1 %.6g ns, alpha %.4g, beta_T %g, max_bounces %d",
-             o.iterations, o.spp_per_iteration, temporal_kernel_name(o.kernel), o.time_bandwidth_ns, o.alpha,
-             o.progressive ? 1.0 : 0.0, s->integrator.max_bounces);
+    film_setting_string(film, "method", "ptpt");
+    film_setting_number(film, "iterations", o.iterations);
+    film_setting_number(film, "spp_per_iteration", o.spp_per_iteration);
+    film_setting_string(film, "temporal_kernel", temporal_kernel_name(o.kernel));
+    film_setting_number(film, "time_bandwidth_ns", o.time_bandwidth_ns);
+    film_setting_number(film, "alpha", o.alpha);
+    film_setting_number(film, "beta_t", o.progressive ? 1.0 : 0.0);
+    film_setting_bool(film, "progressive", o.progressive);
+    film_setting_number(film, "max_bounces", s->integrator.max_bounces);
+    film_setting_number(film, "rr_depth", s->integrator.rr_depth);
     struct progress prog;
     progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
                    ctx->progress);
@@ -455,5 +472,5 @@ const struct integrator_desc integrator_ptpt = {
     "progressive transient path tracing with temporal kernel density estimation (Jarabo et al. 2014)",
     ptpt_keys,
     ptpt_render,
-    ptpt_check,
+    ptpt_parse,
 };
