@@ -46,6 +46,18 @@ ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int 
                             FILE *warn_stream, ptpb_scene **out);
 void ptpb_scene_destroy(ptpb_scene *scene);
 
+/* A scene given as JSON text rather than a file (e.g. from the Python module). */
+typedef struct ptpb_scene_text {
+    const char *text;     /* the scene's JSON (UTF-8, NUL-terminated) */
+    const char *name;     /* names the scene in messages and meta.json (NULL = "<scene>") */
+    const char *base_dir; /* relative mesh paths are read from here (NULL or "" = the
+                           * working directory) */
+} ptpb_scene_text;
+
+/* As ptpb_scene_load, from text instead of a file. */
+ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const *overrides, int n_overrides,
+                                 FILE *warn_stream, ptpb_scene **out);
+
 /* Print a human-readable summary of the scene (objects, settings, film memory). */
 void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream);
 
@@ -71,6 +83,10 @@ typedef struct ptpb_render_options {
      * it stands; read it with ptpb_film_mse. seconds: wall time since the start. */
     void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
     void *user;
+    /* Called (from the thread that called ptpb_render, at most 4 times a second, and once
+     * at the end) with the work done so far and the total, in the integrator's units
+     * (samples or iterations), as the progress bar shows them; may be NULL. */
+    void (*on_progress)(void *user, double done, double total);
 } ptpb_render_options;
 
 void ptpb_render_options_default(ptpb_render_options *opts);
@@ -108,6 +124,12 @@ void ptpb_output_options_default(ptpb_output_options *opts);
  * if missing). Each file is written under a temporary name and renamed. */
 ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene,
                                const ptpb_output_options *opts, const char *dir);
+
+/* The text of the meta.json that ptpb_write_outputs would write for these arguments
+ * (same keys and values; wall time and the like as recorded in the film). On success
+ * *text owns the string (release with ptpb_free). */
+ptpb_status ptpb_meta_json(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
+                           char **text);
 
 /* ---------------------------------------------------------------------------------- */
 /* Utilities for tools (apps/: video, profile, streak, view). Thin wrappers over the

@@ -461,3 +461,50 @@ ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, c
         st = write_meta(film, scene, opts, &x, dir);
     return st;
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* meta.json without writing (for the Python module's result.meta) */
+
+/* The exposure scales and frame count ptpb_write_outputs would record. */
+static ptpb_status exposure_of(const struct ptpb_film *f, const ptpb_output_options *o, struct exposure_info *x)
+{
+    size_t n = (size_t)f->width * f->height * 3;
+    float *rgb = malloc(n * sizeof(float));
+    if (!rgb)
+        return error_set(PTPB_ERR_MEMORY, "out of memory for a %zu-pixel image", n / 3);
+    for (size_t i = 0; i < n; i++)
+        rgb[i] = (float)f->steady[i];
+    x->steady_scale = exp2(o->exposure_ev);
+    if (o->auto_exposure)
+        x->steady_scale *= tonemap_auto_scale(rgb, n / 3, 3, AUTO_PERCENTILE);
+    free(rgb);
+    int every = f->windowed ? o->frames_every : 0;
+    x->frames_written = frame_count(f, every);
+    x->frames_scale = exp2(o->exposure_ev);
+    if (every > 0 && o->auto_exposure)
+        x->frames_scale *= frames_auto_scale(f, every);
+    return PTPB_OK;
+}
+
+ptpb_status ptpb_meta_json(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
+                           char **text)
+{
+    ptpb_output_options defaults;
+    if (!opts) {
+        ptpb_output_options_default(&defaults);
+        opts = &defaults;
+    }
+    if (!text)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_meta_json: no output pointer");
+    *text = NULL;
+    struct exposure_info x = {1.0, 1.0, 0};
+    ptpb_status st = check_args(film, opts, "");
+    if (st == PTPB_OK)
+        st = exposure_of(film, opts, &x);
+    if (st != PTPB_OK)
+        return st;
+    cJSON *m = meta_build(film, scene, opts, &x);
+    *text = m ? cJSON_Print(m) : NULL;
+    cJSON_Delete(m);
+    return *text ? PTPB_OK : error_set(PTPB_ERR_MEMORY, "out of memory building meta.json");
+}

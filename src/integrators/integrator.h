@@ -20,6 +20,7 @@ struct render_context {
     double start;              /* monotonic seconds at the start of the render */
     void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
     void *user;
+    void (*on_progress)(void *user, double done, double total); /* may be NULL */
 };
 
 /* The pixels of a w x h image in 8 x 8 tiles, rendered in parallel (dynamic schedule,
@@ -73,6 +74,7 @@ struct progress {
     double total;
     const char *unit;
     int enabled;
+    const struct render_context *ctx; /* the render on this thread: its on_progress */
 };
 void progress_begin(struct progress *p, double total, const char *unit, int enabled);
 void progress_update(struct progress *p, double done);

@@ -11,6 +11,10 @@
 #include "integrators/integrator.h"
 #include "scene/scene.h"
 
+/* The render running on this thread (set by ptpb_render around the integrator), so that
+ * the progress bar can report to its on_progress without a change to the integrators. */
+static _Thread_local const struct render_context *rendering;
+
 double render_now_seconds(void)
 {
     struct timespec ts;
@@ -36,6 +40,7 @@ void ptpb_render_options_default(ptpb_render_options *o)
     o->interrupt = NULL;
     o->on_iteration = NULL;
     o->user = NULL;
+    o->on_progress = NULL;
 }
 
 void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration)
@@ -96,10 +101,13 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     ctx.start = start;
     ctx.on_iteration = opts->on_iteration;
     ctx.user = opts->user;
+    ctx.on_progress = opts->on_progress;
     ctx.deadline = s->renderer.timeout_s > 0 ? start + s->renderer.timeout_s : 0;
     film->seed = ctx.seed;
     film->threads = ctx.threads;
+    rendering = &ctx;
     st = desc->render(s, film, &ctx);
+    rendering = NULL;
     film->wall_s = render_now_seconds() - start;
     if (st != PTPB_OK) {
         ptpb_film_destroy(film);
@@ -149,6 +157,13 @@ void progress_begin(struct progress *p, double total, const char *unit, int enab
     p->total = total;
     p->unit = unit;
     p->enabled = enabled;
+    p->ctx = rendering;
+}
+
+static void report(const struct progress *p, double done)
+{
+    if (p->ctx && p->ctx->on_progress)
+        p->ctx->on_progress(p->ctx->user, done, p->total);
 }
 
 static void draw(struct progress *p, double done, double now, int final)
@@ -169,19 +184,22 @@ static void draw(struct progress *p, double done, double now, int final)
 
 void progress_update(struct progress *p, double done)
 {
-    if (!p->enabled)
+    if (!p->enabled && !(p->ctx && p->ctx->on_progress))
         return;
     double now = render_now_seconds();
     if (now - p->last_draw_s < 0.25)
         return;
     p->last_draw_s = now;
-    draw(p, done, now, 0);
+    if (p->enabled)
+        draw(p, done, now, 0);
+    report(p, done);
 }
 
 void progress_end(struct progress *p, double done)
 {
     if (p->enabled)
         draw(p, done, render_now_seconds(), 1);
+    report(p, done);
 }
 
 struct sample_pass {

@@ -990,11 +990,10 @@ static ptpb_status syntax_error(const char *path, const char *text, const char *
     return error_set(PTPB_ERR_SYNTAX, "%s:%d:%d: syntax error near '%s'%s", path, line, col, near, eof);
 }
 
-static ptpb_status parse_file(const char *path, cJSON **root)
+/* Parse text (a scene; errors name `path`) into *root. */
+static ptpb_status parse_text(const char *path, const char *text, cJSON **root)
 {
-    char *text = NULL;
     const char *end = NULL;
-    TRY(read_text(path, &text));
     const char *start = strncmp(text, "\xEF\xBB\xBF", 3) == 0 ? text + 3 : text; /* UTF-8 BOM */
     *root = cJSON_ParseWithOpts(start, &end, 1);
     ptpb_status st = PTPB_OK;
@@ -1006,6 +1005,14 @@ static ptpb_status parse_file(const char *path, cJSON **root)
         cJSON_Delete(*root);
         *root = NULL;
     }
+    return st;
+}
+
+static ptpb_status parse_file(const char *path, cJSON **root)
+{
+    char *text = NULL;
+    TRY(read_text(path, &text));
+    ptpb_status st = parse_text(path, text, root);
     free(text);
     return st;
 }
@@ -1178,23 +1185,31 @@ static ptpb_status interpret(struct loader *L)
     return desc->check ? desc->check(L->s) : PTPB_OK;
 }
 
-static ptpb_status load(const char *path, const char *const *overrides, int n_overrides,
+/* The scene from the file `path`, or (text not NULL) from text, named `path` in messages
+ * and reading relative mesh paths from base_dir ("" = the working directory). */
+struct scene_source {
+    const char *path, *text, *base_dir;
+};
+
+static ptpb_status load(const struct scene_source *src, const char *const *overrides, int n_overrides,
                         struct ptpb_scene *s)
 {
+    const char *path = src->path;
     s->path = strdup(path);
-    s->dir = dir_of(path);
+    s->dir = src->text ? strdup(src->base_dir ? src->base_dir : "") : dir_of(path);
     if (!s->path || !s->dir)
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory", path);
-    TRY(parse_file(path, &s->root));
+    TRY(src->text ? parse_text(path, src->text, &s->root) : parse_file(path, &s->root));
     for (int i = 0; i < n_overrides; i++)
         TRY(apply_override(s->root, overrides[i]));
     struct loader L = {s, s->path, 0, -1};
     return interpret(&L);
 }
 
-ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int n_overrides,
-                            FILE *warn_stream, ptpb_scene **out)
+static ptpb_status load_scene(const struct scene_source *src, const char *const *overrides, int n_overrides,
+                              FILE *warn_stream, ptpb_scene **out)
 {
+    const char *path = src->path;
     if (out)
         *out = NULL;
     if (!path || !out || n_overrides < 0 || (n_overrides > 0 && !overrides))
@@ -1204,7 +1219,7 @@ ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int 
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory", path);
     s->camera.medium = -1;
     warn_set_stream(warn_stream);
-    ptpb_status st = load(path, overrides, n_overrides, s);
+    ptpb_status st = load(src, overrides, n_overrides, s);
     warn_set_stream(NULL); /* the caller's stream may close after this call */
     if (st != PTPB_OK) {
         ptpb_scene_destroy(s);
@@ -1212,4 +1227,23 @@ ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int 
     }
     *out = s;
     return PTPB_OK;
+}
+
+ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int n_overrides,
+                            FILE *warn_stream, ptpb_scene **out)
+{
+    struct scene_source src = {path, NULL, NULL};
+    return load_scene(&src, overrides, n_overrides, warn_stream, out);
+}
+
+ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const *overrides, int n_overrides,
+                                 FILE *warn_stream, ptpb_scene **out)
+{
+    if (!text || !text->text) {
+        if (out)
+            *out = NULL;
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load_text: no text");
+    }
+    struct scene_source src = {text->name ? text->name : "<scene>", text->text, text->base_dir};
+    return load_scene(&src, overrides, n_overrides, warn_stream, out);
 }
