@@ -65,3 +65,10 @@ foreach(src ${PTPB_BENCH})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE ptpb_lib)
 endforeach()
+
+# The Python module and its test (python/CMakeLists.txt); not in the sanitizer build (an
+# ASan-built extension does not load into an uninstrumented python).
+option(PTPB_PYTHON_MODULE "Build the Python module when python3 headers and numpy are found" ON)
+if(PTPB_PYTHON_MODULE AND NOT PTPB_SANITIZE)
+  add_subdirectory(python)
+endif()

@@ -4,7 +4,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_SCENE ?= scenes/cornell_fog.json
 DEMO_OUT ?= out/demo
 
-.PHONY: all deps build demo test test-sanitize bench clean
+.PHONY: all deps build demo test test-sanitize bench clean python
 
 all: build
 
@@ -31,6 +31,11 @@ test-sanitize: deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
 	cmake --build build-sanitize -j $(JOBS)
 	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
+
+# The Python module (python/, docs/python.md): build/python/ptpb*.so, for the python3 that
+# has numpy (CMake picks it; see python/CMakeLists.txt). Use: PYTHONPATH=build/python.
+python: deps $(BUILD)/Makefile
+	cmake --build $(BUILD) -j $(JOBS) --target ptpb_python
 
 bench: build
 	bench/run.sh $(BUILD)
