@@ -35,7 +35,10 @@ test-sanitize: deps
 # The Python module (python/, docs/python.md): build/python/ptpb*.so, for the python3 that
 # has numpy (CMake picks it; see python/CMakeLists.txt). Use: PYTHONPATH=build/python.
 python: deps $(BUILD)/Makefile
-	cmake --build $(BUILD) -j $(JOBS) --target ptpb_python
+	cmake --build $(BUILD) -j $(JOBS) --target ptpb_python || { echo "make python: failed; is there a python3" \
+	  "with numpy and Python.h? (tools/deps.sh installs python3-dev python3-numpy; see CMake's messages)" >&2; exit 1; }
+	@echo "Built $(BUILD)/python/ for $$(cat $(BUILD)/python/interpreter.txt); use it as:"
+	@echo "  PYTHONPATH=$(BUILD)/python $$(cat $(BUILD)/python/interpreter.txt) -c 'import ptpb'"
 
 bench: build
 	bench/run.sh $(BUILD)

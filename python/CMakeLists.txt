@@ -32,17 +32,19 @@ foreach(c ${candidates})
   endif()
 endforeach()
 
+file(REMOVE ${CMAKE_BINARY_DIR}/python/interpreter.txt)
 if(NOT py)
   message(STATUS "ptpb: Python module skipped: no python3 with numpy and Python.h among '${candidates}' "
                  "(install python3-dev and python3-numpy, or pass -DPTPB_PYTHON=...)")
   return()
 endif()
 message(STATUS "ptpb: Python module for ${py} (headers ${py_include}, numpy ${np_include})")
-set(PTPB_PYTHON_EXECUTABLE "${py}" CACHE INTERNAL "the interpreter the module is built for")
+file(WRITE ${CMAKE_BINARY_DIR}/python/interpreter.txt "${py}\n")
 
 set_property(TARGET ptpb_lib PROPERTY POSITION_INDEPENDENT_CODE ON)
 add_library(ptpb_python MODULE ${CMAKE_CURRENT_SOURCE_DIR}/ptpbmodule.c)
 target_include_directories(ptpb_python SYSTEM PRIVATE ${py_include} ${np_include})
+target_compile_definitions(ptpb_python PRIVATE PTPB_PYTHON_BUILT_FOR="${py}")
 target_link_libraries(ptpb_python PRIVATE ptpb_lib)
 target_link_options(ptpb_python PRIVATE -Wl,--exclude-libs,ALL)
 set_target_properties(ptpb_python PROPERTIES OUTPUT_NAME ptpb PREFIX "" SUFFIX "${py_suffix}"

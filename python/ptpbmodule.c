@@ -719,9 +719,24 @@ static struct PyModuleDef module_def = {
     -1, module_methods, NULL, NULL, NULL, NULL,
 };
 
+#ifndef PTPB_PYTHON_BUILT_FOR
+#define PTPB_PYTHON_BUILT_FOR "the python3 that has numpy"
+#endif
+
 PyMODINIT_FUNC PyInit_ptpb(void)
 {
-    import_array();
+    if (_import_array() < 0) {
+        PyObject *type, *value, *tb;
+        PyErr_Fetch(&type, &value, &tb);
+        PyErr_Format(PyExc_ImportError,
+                     "ptpb needs numpy, which this interpreter cannot import (%S); the module was built for "
+                     "%s: run that one (or rebuild with -DPTPB_PYTHON=<this python>, which needs numpy)",
+                     value ? value : Py_None, PTPB_PYTHON_BUILT_FOR);
+        Py_XDECREF(type);
+        Py_XDECREF(value);
+        Py_XDECREF(tb);
+        return NULL;
+    }
     if (PyType_Ready(&result_type) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&module_def);
