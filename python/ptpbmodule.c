@@ -4,8 +4,8 @@
  *
  *   ptpb.render(scene, *, threads=None, seed=None, set=None, progress=None) -> Result
  *   ptpb.load(dir) -> Result                  a render directory read back
- *   Result: .transient (H, W, T, 3) float32, .steady (H, W, 3) float64 (None when
- *           loaded), .times (T,) bin centres in ns, .meta (dict, as meta.json),
+ *   Result: .transient (H, W, T, 3) float32, .steady (H, W, 3) float64 (from
+ *           steady.exr, float32 precision, when loaded), .times (T,) bin centres in ns, .meta (dict, as meta.json),
  *           .interrupted, .save(dir, *, exposure=0, auto_exposure=True, frames_every=1)
  *   ptpb.SceneError (a ValueError): a scene that does not load; the library's message
  *           (file, JSON path, offending value)
@@ -143,7 +143,7 @@ static PyGetSetDef result_getset[] = {
     {"transient", (getter)get_transient, NULL,
      "float32 (H, W, T, 3): radiance integrated over each time bin (W sr^-1 m^-2 ns)", NULL},
     {"steady", (getter)get_steady, NULL,
-     "float64 (H, W, 3): radiance integrated over all times (None for a loaded result)", NULL},
+     "float64 (H, W, 3): radiance integrated over all times (loaded: steady.exr, float32 precision)", NULL},
     {"times", (getter)get_times, NULL, "float64 (T,): bin centres, ns", NULL},
     {"meta", (getter)get_meta, NULL, "dict: meta.json as save() would write it", NULL},
     {"interrupted", (getter)get_interrupted, NULL, "True if the render stopped early", NULL},
@@ -650,6 +650,39 @@ static int check_meta(const char *dir, PyObject *meta, const size_t *shape, int 
     return 0;
 }
 
+/* dir/steady.exr as float64 (H, W, 3), which must match the cube's H, W; None if the
+ * directory has no steady.exr. */
+static PyObject *read_steady(const char *dir, int w, int h)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/steady.exr", dir);
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return Py_NewRef(Py_None);
+    fclose(f);
+    float *rgb = NULL;
+    int ew = 0, eh = 0;
+    ptpb_status st;
+    ptpb_error_clear();
+    Py_BEGIN_ALLOW_THREADS
+    st = ptpb_exr_read_rgb(path, &rgb, &ew, &eh);
+    Py_END_ALLOW_THREADS
+    if (st != PTPB_OK)
+        return raise_status(st, 0);
+    PyObject *a = NULL;
+    if (ew != w || eh != h) {
+        PyErr_Format(PyExc_ValueError, "%s: %d x %d pixels, transient.npy has %d x %d", path, ew, eh, w, h);
+    } else {
+        npy_intp dims[3] = {h, w, 3};
+        a = PyArray_SimpleNew(3, dims, NPY_FLOAT64);
+        double *d = a ? PyArray_DATA((PyArrayObject *)a) : NULL;
+        for (size_t i = 0; d && i < (size_t)w * h * 3; i++)
+            d[i] = rgb[i];
+    }
+    ptpb_free(rgb);
+    return a;
+}
+
 static PyObject *py_load(PyObject *self, PyObject *arg)
 {
     PyObject *dir_bytes;
@@ -677,13 +710,13 @@ static PyObject *py_load(PyObject *self, PyObject *arg)
         npy_intp dims[4] = {(npy_intp)shape[0], (npy_intp)shape[1], (npy_intp)shape[2], 3};
         r->scene = NULL;
         r->film = NULL;
-        r->steady = Py_NewRef(Py_None);
+        r->steady = read_steady(dir, (int)shape[1], (int)shape[0]);
         r->meta = Py_NewRef(meta);
         r->transient = array_copy(4, dims, NPY_FLOAT32, data);
         r->times = times_array(t0, bin, (int)shape[2]);
         PyObject *in = PyDict_GetItemString(meta, "interrupted");
         r->interrupted = in && PyObject_IsTrue(in) == 1;
-        if (!r->transient || !r->times)
+        if (!r->transient || !r->times || !r->steady)
             Py_CLEAR(r);
     }
     ptpb_free(data);
@@ -707,7 +740,7 @@ static PyMethodDef module_methods[] = {
      "the partial render) on Ctrl-C."},
     {"load", (PyCFunction)py_load, METH_O,
      "load(dir)\n--\n\n"
-     "Read a render directory (meta.json + transient.npy) back into a Result (steady is None),\n"
+     "Read a render directory (meta.json, transient.npy, steady.exr) back into a Result,\n"
      "checking that meta.json and the cube agree (shape, bins, time axis)."},
     {NULL, NULL, 0, NULL},
 };

@@ -13,6 +13,11 @@ ptpb_status ptpb_npy_read_f32(const char *path, float **data, int *ndim, size_t 
     return npy_read_f32(path, data, ndim, shape);
 }
 
+ptpb_status ptpb_exr_read_rgb(const char *path, float **rgb, int *w, int *h)
+{
+    return exr_read_rgb(path, rgb, w, h);
+}
+
 ptpb_status ptpb_png_write_rgb8(const char *path, const uint8_t *rgb, int w, int h)
 {
     return png_write_rgb8(path, rgb, w, h);

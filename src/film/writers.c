@@ -452,6 +452,91 @@ ptpb_status exr_write_rgb(const char *path, const float *rgb, int w, int h)
     return rename_tmp(tmp, path);
 }
 
+/* Point the decoder's R, G, B channels at rows [chunk start, + height) of the
+ * interleaved image (others are skipped); the data window's top row is image row 0. */
+static void exr_bind_decode(exr_decode_pipeline_t *dec, float *rgb, int w, int y0)
+{
+    for (int c = 0; c < dec->channel_count; c++) {
+        exr_coding_channel_info_t *ch = &dec->channels[c];
+        const char *n = ch->channel_name;
+        int offset = strcmp(n, "R") == 0 ? 0 : strcmp(n, "G") == 0 ? 1 : strcmp(n, "B") == 0 ? 2 : -1;
+        ch->decode_to_ptr = offset < 0 ? NULL : (uint8_t *)(rgb + ((size_t)(dec->chunk.start_y - y0) * w) * 3 + offset);
+        ch->user_pixel_stride = 3 * sizeof(float);
+        ch->user_line_stride = 3 * sizeof(float) * w;
+        ch->user_data_type = EXR_PIXEL_FLOAT;
+        ch->user_bytes_per_element = sizeof(float);
+    }
+}
+
+static exr_result_t exr_read_pixels(exr_context_t ctxt, float *rgb, int w, int y0, int y1)
+{
+    int32_t lines;
+    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
+    exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+    int started = 0;
+    for (int y = y0; y <= y1 && rv == EXR_ERR_SUCCESS; y += lines) {
+        exr_chunk_info_t cinfo;
+        rv = exr_read_scanline_chunk_info(ctxt, 0, y, &cinfo);
+        if (rv != EXR_ERR_SUCCESS)
+            break;
+        rv = started ? exr_decoding_update(ctxt, 0, &cinfo, &dec) : exr_decoding_initialize(ctxt, 0, &cinfo, &dec);
+        if (rv != EXR_ERR_SUCCESS)
+            break;
+        exr_bind_decode(&dec, rgb, w, y0);
+        if (!started)
+            rv = exr_decoding_choose_default_routines(ctxt, 0, &dec);
+        started = 1;
+        if (rv == EXR_ERR_SUCCESS)
+            rv = exr_decoding_run(ctxt, 0, &dec);
+    }
+    if (started)
+        exr_decoding_destroy(ctxt, &dec);
+    return rv;
+}
+
+ptpb_status exr_read_rgb(const char *path, float **rgb, int *w, int *h)
+{
+    *rgb = NULL;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = exr_on_error;
+    exr_context_t ctxt = NULL;
+    exr_message[0] = 0;
+    errno = 0;
+    exr_result_t rv = exr_start_read(&ctxt, path, &init);
+    exr_attr_box2i_t dw;
+    memset(&dw, 0, sizeof dw);
+    dw.max.x = dw.max.y = -1;
+    exr_storage_t storage = EXR_STORAGE_LAST_TYPE;
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_get_data_window(ctxt, 0, &dw);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_get_storage(ctxt, 0, &storage);
+    int saved = errno;
+    ptpb_status st = PTPB_OK;
+    int64_t iw = (int64_t)dw.max.x - dw.min.x + 1, ih = (int64_t)dw.max.y - dw.min.y + 1;
+    if (rv == EXR_ERR_SUCCESS && (storage != EXR_STORAGE_SCANLINE || iw <= 0 || ih <= 0 || iw * ih > (1 << 28)))
+        st = error_set(PTPB_ERR_IO, "%s: OpenEXR: expected a scanline image of up to 2^28 pixels", path);
+    if (rv == EXR_ERR_SUCCESS && st == PTPB_OK && !(*rgb = calloc((size_t)(iw * ih) * 3, sizeof(float))))
+        st = error_set(PTPB_ERR_MEMORY, "%s: out of memory for a %lld x %lld image", path, (long long)iw,
+                       (long long)ih);
+    if (rv == EXR_ERR_SUCCESS && st == PTPB_OK) {
+        rv = exr_read_pixels(ctxt, *rgb, (int)iw, dw.min.y, dw.max.y);
+        saved = errno;
+    }
+    if (ctxt)
+        exr_finish(&ctxt);
+    if (rv != EXR_ERR_SUCCESS)
+        st = exr_fail(path, rv, saved);
+    if (st != PTPB_OK) {
+        free(*rgb);
+        *rgb = NULL;
+        return st;
+    }
+    *w = (int)iw;
+    *h = (int)ih;
+    return PTPB_OK;
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* PNG through libpng's simplified API */
 

@@ -15,6 +15,9 @@ ptpb_status npy_write_f32(const char *path, const float *data, int ndim, const s
 ptpb_status npy_read_f32(const char *path, float **data, int *ndim, size_t shape[8]);
 /* rgb: interleaved float32, w * h * 3, row 0 at the top. */
 ptpb_status exr_write_rgb(const char *path, const float *rgb, int w, int h);
+/* Read the R, G, B channels of a scanline EXR as float32 (as exr_write_rgb writes);
+ * *rgb malloc'ed (w * h * 3, row 0 at the top), caller frees. */
+ptpb_status exr_read_rgb(const char *path, float **rgb, int *w, int *h);
 ptpb_status png_write_rgb8(const char *path, const uint8_t *rgb, int w, int h);
 
 /* Scale so that the given percentile (e.g. 0.995) of the channel maxima of the non-zero

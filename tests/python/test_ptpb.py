@@ -192,7 +192,8 @@ def test_save_load_round_trip(tmp_path):
     assert back.transient.tobytes() == r.transient.tobytes()
     assert np.array_equal(back.times, r.times)
     assert back.meta == r.meta
-    assert back.steady is None and not back.interrupted
+    assert np.array_equal(back.steady, r.steady.astype(np.float32))  # steady.exr holds float32
+    assert not back.interrupted
 
 
 def test_load_refuses_disagreeing_meta(tmp_path):
