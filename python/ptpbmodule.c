@@ -405,14 +405,16 @@ struct render_call {
     PyObject *progress;     /* callable or NULL */
     volatile int interrupt; /* the library's stop flag */
     int callback_failed;    /* progress raised: its exception is pending in exc */
+    double last_done;       /* the last done reported (the end is reported once) */
     PyObject *exc[3];       /* the exception progress raised: type, value, traceback (owned) */
 };
 
 static void on_progress(void *user, double done, double total)
 {
     struct render_call *c = user;
-    if (!c->progress || c->callback_failed)
+    if (!c->progress || c->callback_failed || (done == total && done == c->last_done))
         return;
+    c->last_done = done;
     PyGILState_STATE g = PyGILState_Ensure();
     PyObject *r = PyObject_CallFunction(c->progress, "dd", done, total);
     if (r) {
@@ -522,7 +524,7 @@ static void raise_with_result(ptpb_scene *scene, ptpb_film *film)
 
 static PyObject *render_scene(ptpb_scene *scene, const struct render_args *a, PyObject *progress)
 {
-    struct render_call c = {progress, 0, 0, {NULL, NULL, NULL}};
+    struct render_call c = {progress, 0, 0, -1.0, {NULL, NULL, NULL}};
     ptpb_render_options ro;
     ptpb_render_options_default(&ro);
     ro.threads = a->threads;

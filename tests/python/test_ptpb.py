@@ -112,6 +112,14 @@ def test_unknown_key_warns():
 # ------------------------------------------------------------------------------------
 # Progress, GIL, interrupt
 
+def test_progress_calls_photon_beams():
+    calls = []
+    _, sets = CASES["photon_beams"]
+    ptpb.render(FOG, set=sets + ["integrator.iterations=3"], progress=lambda d, t: calls.append((d, t)))
+    assert 1 <= len(calls) <= 3 and calls[-1] == (3, 3)
+    assert [d for d, _ in calls] == sorted({d for d, _ in calls})
+
+
 def test_progress_calls():
     calls = []
     r = ptpb.render(TINY, set={"renderer.spp": 16}, progress=lambda d, t: calls.append((d, t)))
@@ -120,7 +128,7 @@ def test_progress_calls():
     assert dones == sorted(dones)
     total = 8 * 6 * 16  # samples: pixels x spp
     assert all(t == total for _, t in calls)
-    assert calls[-1] == (total, total)
+    assert calls[-1] == (total, total) and calls.count((total, total)) == 1
     assert not r.interrupted
 
 
