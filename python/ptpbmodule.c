@@ -536,6 +536,17 @@ static PyObject *render_scene(ptpb_scene *scene, const struct render_args *a, Py
     ro.user = &c;
     struct sigaction old;
     int swapped = sigint_take(&c, &old);
+    /* a signal that reached Python's handler before the swap: handle it now */
+    if (PyErr_CheckSignals() < 0) {
+        if (swapped) { /* put Python's handler back; a SIGINT meanwhile is handled later */
+            sigaction(SIGINT, &old, NULL);
+            sigint_flag = NULL;
+            if (c.interrupt == 2)
+                raise(SIGINT);
+        }
+        ptpb_scene_destroy(scene);
+        return NULL;
+    }
     ptpb_film *film = NULL;
     ptpb_status st;
     ptpb_error_clear();

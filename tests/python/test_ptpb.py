@@ -187,6 +187,27 @@ def test_sigint_raises_keyboard_interrupt_with_partial_result():
     assert not ptpb.render(TINY).interrupted
 
 
+def test_sigint_runs_pythons_own_handler():
+    got = []
+    old = signal.signal(signal.SIGINT, lambda sig, frame: got.append(sig))
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        r = ptpb.render(TINY, set={"renderer.spp": 1 << 24, "camera.resolution": [8, 8]}, threads=2)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, old)
+    assert got == [signal.SIGINT] and r.interrupted  # the handler did not raise: a result
+
+
+def test_render_from_another_thread():
+    out = []
+    th = threading.Thread(target=lambda: out.append(ptpb.render(TINY, seed=2)))
+    th.start()
+    th.join()
+    assert out[0].transient.tobytes() == ptpb.render(TINY, seed=2).transient.tobytes()
+
+
 # ------------------------------------------------------------------------------------
 # load
 
