@@ -88,38 +88,34 @@ static PyObject *result_repr(result_object *r)
                                 (Py_ssize_t)d[2], r->interrupted ? ", interrupted" : "");
 }
 
-static int output_options(PyObject *args, PyObject *kw, const char **dir, ptpb_output_options *o)
+/* save()'s arguments; *dir is a new reference (the path as bytes). */
+static int output_options(PyObject *args, PyObject *kw, PyObject **dir, ptpb_output_options *o)
 {
     static char *names[] = {"dir", "exposure", "auto_exposure", "frames_every", NULL};
-    PyObject *path = NULL;
     ptpb_output_options_default(o);
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "O&|$dpi:save", names, PyUnicode_FSConverter, &path,
-                                     &o->exposure_ev, &o->auto_exposure, &o->frames_every))
-        return -1;
-    *dir = PyBytes_AS_STRING(path);
-    return 0;
+    *dir = NULL;
+    return PyArg_ParseTupleAndKeywords(args, kw, "O&|$dpi:save", names, PyUnicode_FSConverter, dir,
+                                       &o->exposure_ev, &o->auto_exposure, &o->frames_every)
+               ? 0
+               : -1;
 }
 
 static PyObject *result_save(result_object *r, PyObject *args, PyObject *kw)
 {
-    const char *dir;
+    PyObject *dir;
     ptpb_output_options o;
-    PyObject *path_bytes;
     if (!r->film) {
         PyErr_SetString(PyExc_ValueError, "save: a loaded result has no film to write (copy the directory instead)");
         return NULL;
     }
     if (output_options(args, kw, &dir, &o))
         return NULL;
-    path_bytes = PyBytes_FromString(dir); /* dir points into the converted path: keep a copy */
-    if (!path_bytes)
-        return NULL;
     ptpb_status st;
     ptpb_error_clear();
     Py_BEGIN_ALLOW_THREADS
-    st = ptpb_write_outputs(r->film, r->scene, &o, PyBytes_AS_STRING(path_bytes));
+    st = ptpb_write_outputs(r->film, r->scene, &o, PyBytes_AS_STRING(dir));
     Py_END_ALLOW_THREADS
-    Py_DECREF(path_bytes);
+    Py_DECREF(dir);
     if (st != PTPB_OK)
         return raise_status(st, 0);
     Py_RETURN_NONE;
@@ -626,10 +622,20 @@ static int meta_number(PyObject *obj, const char *key, double *out)
     return !PyErr_Occurred();
 }
 
-/* Check meta.json against the cube (shape, bins, time axis); fills t_min, bin width. */
-static int check_meta(const char *dir, PyObject *meta, const size_t *shape, int ndim, double *t0, double *bin)
+/* transient.npy's shape, and meta.json's time axis once checked against it */
+struct cube_info {
+    int ndim;
+    size_t shape[8];
+    double t0, bin; /* t_min_ns, bin_width_ns */
+};
+
+/* Check meta.json against the cube (shape, bins, time axis); fills cube->t0, bin. */
+static int check_meta(const char *dir, PyObject *meta, struct cube_info *cube)
 {
     PyObject *time = PyDict_GetItemString(meta, "time");
+    const size_t *shape = cube->shape;
+    int ndim = cube->ndim;
+    double *t0 = &cube->t0, *bin = &cube->bin;
     double bins, t1;
     if (!meta_number(time, "t_min_ns", t0) || !meta_number(time, "bin_width_ns", bin) ||
         !meta_number(time, "bins", &bins) || !meta_number(time, "t_max_ns", &t1)) {
@@ -706,27 +712,26 @@ static PyObject *py_load(PyObject *self, PyObject *arg)
     char path[4096];
     snprintf(path, sizeof path, "%s/transient.npy", dir);
     float *data = NULL;
-    int ndim = 0;
-    size_t shape[8];
+    struct cube_info cube = {0, {0}, 0.0, 0.0};
+    const size_t *shape = cube.shape;
     ptpb_status st = PTPB_OK;
     if (meta) {
         ptpb_error_clear();
         Py_BEGIN_ALLOW_THREADS
-        st = ptpb_npy_read_f32(path, &data, &ndim, shape);
+        st = ptpb_npy_read_f32(path, &data, &cube.ndim, cube.shape);
         Py_END_ALLOW_THREADS
         if (st != PTPB_OK)
             raise_status(st, 0);
     }
-    double t0 = 0, bin = 0;
     result_object *r = NULL;
-    if (data && check_meta(dir, meta, shape, ndim, &t0, &bin) == 0 && (r = PyObject_New(result_object, &result_type))) {
+    if (data && check_meta(dir, meta, &cube) == 0 && (r = PyObject_New(result_object, &result_type))) {
         npy_intp dims[4] = {(npy_intp)shape[0], (npy_intp)shape[1], (npy_intp)shape[2], 3};
         r->scene = NULL;
         r->film = NULL;
         r->steady = read_steady(dir, (int)shape[1], (int)shape[0]);
         r->meta = Py_NewRef(meta);
         r->transient = array_copy(4, dims, NPY_FLOAT32, data);
-        r->times = times_array(t0, bin, (int)shape[2]);
+        r->times = times_array(cube.t0, cube.bin, (int)shape[2]);
         PyObject *in = PyDict_GetItemString(meta, "interrupted");
         r->interrupted = in && PyObject_IsTrue(in) == 1;
         if (!r->transient || !r->times || !r->steady)

@@ -250,22 +250,34 @@ def test_load_refuses_disagreeing_meta(tmp_path):
 # ------------------------------------------------------------------------------------
 # Reference counts and memory
 
-def test_no_leak_over_100_renders():
+def rss_kib():
+    """The resident set size now (not the peak), KiB."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * (resource.getpagesize() // 1024)
+
+
+def test_no_leak_over_100_renders(tmp_path):
+    """100 x (render, save, load): no reference kept, Python and C memory bounded."""
     scene = json.loads(TINY.read_text())
-    sets = {"camera.resolution": [8, 8], "renderer.spp": 1}
+    # a film of 32 x 32 x 24 x 3 floats (288 KiB): one leaked per render would show in RSS
+    sets = {"camera.resolution": [32, 32], "renderer.spp": 1, "transient.bins": 24}
 
     def progress(done, total):
         pass
 
+    out = str(tmp_path / "out")
+
     def once():
         r = ptpb.render(scene, set=sets, progress=progress, seed=1)
-        return r.transient.sum() + r.steady.sum() + len(r.meta) + r.times.size
+        r.save(out, frames_every=0)
+        back = ptpb.load(out)
+        return r.transient.sum() + r.steady.sum() + len(r.meta) + r.times.size + back.transient.size
 
     for _ in range(5):
         once()
     gc.collect()
-    refs = (sys.getrefcount(scene), sys.getrefcount(sets), sys.getrefcount(progress))
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    refs = (sys.getrefcount(scene), sys.getrefcount(sets), sys.getrefcount(progress), sys.getrefcount(out))
+    rss0 = rss_kib()
     tracemalloc.start()
     snap0 = tracemalloc.take_snapshot()
     for _ in range(100):
@@ -273,7 +285,7 @@ def test_no_leak_over_100_renders():
     gc.collect()
     grown = sum(s.size_diff for s in tracemalloc.take_snapshot().compare_to(snap0, "filename"))
     tracemalloc.stop()
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    assert (sys.getrefcount(scene), sys.getrefcount(sets), sys.getrefcount(progress)) == refs
+    rss1 = rss_kib()
+    assert (sys.getrefcount(scene), sys.getrefcount(sets), sys.getrefcount(progress), sys.getrefcount(out)) == refs
     assert grown < 64 * 1024, f"Python memory grew by {grown} bytes over 100 renders"
-    assert rss1 - rss0 < 20 * 1024, f"RSS grew by {rss1 - rss0} KiB over 100 renders"
+    assert rss1 - rss0 < 8 * 1024, f"RSS grew by {rss1 - rss0} KiB over 100 renders"
