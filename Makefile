@@ -4,7 +4,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_SCENE ?= scenes/cornell_fog.json
 DEMO_OUT ?= out/demo
 
-.PHONY: all deps build demo test test-sanitize bench clean
+.PHONY: all deps build demo test test-sanitize bench clean python
 
 all: build
 
@@ -31,6 +31,14 @@ test-sanitize: deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
 	cmake --build build-sanitize -j $(JOBS)
 	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
+
+# The Python module (python/, docs/python.md): build/python/ptpb*.so, for the python3 that
+# has numpy (CMake picks it; see python/CMakeLists.txt). Use: PYTHONPATH=build/python.
+python: deps $(BUILD)/Makefile
+	cmake --build $(BUILD) -j $(JOBS) --target ptpb_python || { echo "make python: failed; is there a python3" \
+	  "with numpy and Python.h? (tools/deps.sh installs python3-dev python3-numpy; see CMake's messages)" >&2; exit 1; }
+	@echo "Built $(BUILD)/python/ for $$(cat $(BUILD)/python/interpreter.txt); use it as:"
+	@echo "  PYTHONPATH=$(BUILD)/python $$(cat $(BUILD)/python/interpreter.txt) -c 'import ptpb'"
 
 bench: build
 	bench/run.sh $(BUILD)
