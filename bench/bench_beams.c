@@ -30,25 +30,48 @@ static void visit(void *ctx, const struct beam_hit *hit)
     ((struct counter *)ctx)->found++;
 }
 
-static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, enum beam_query_kind kind,
-                        int threads, int repeat, long *found)
+/* The query of camera ray p (pixel index): its first medium segment, from the open front
+ * of the box to the first surface. */
+static struct beam_query query_of(const struct ptpb_scene *s, int p, enum beam_query_kind kind)
 {
     const struct camera *c = &s->camera;
+    vec3 d = camera_ray_dir(c, p % c->width, p / c->width, 0.5, 0.5);
+    struct hit h;
+    /* the camera sits outside the box: start the segment at the open front */
+    int hit = geometry_intersect(s->geometry, c->position, d, 0.0, INFINITY, &h);
+    vec3 o = hit ? v3_madd(h.p, d, 1e-5) : c->position;
+    int hit2 = geometry_intersect(s->geometry, o, d, 0.0, INFINITY, &h);
+    struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, kind};
+    return q;
+}
+
+/* Every camera ray of the image, `repeat` times; batch: 2 x 2 pixel quads walk the tree
+ * together (beam_bvh_query_batch), else one ray at a time. Returns seconds. */
+static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, enum beam_query_kind kind,
+                        int threads, int repeat, int batch, long *found)
+{
+    const struct camera *c = &s->camera;
+    int qw = (c->width + 1) / 2, qh = (c->height + 1) / 2;
     long total = 0;
     double t0 = render_now_seconds();
-#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) reduction(+ : total)
-    for (int i = 0; i < c->width * c->height * repeat; i++) {
-        int p = i % (c->width * c->height);
-        vec3 d = camera_ray_dir(c, p % c->width, p / c->width, 0.5, 0.5);
-        struct hit h;
-        /* the camera sits outside the box: start the segment at the open front */
-        int hit = geometry_intersect(s->geometry, c->position, d, 0.0, INFINITY, &h);
-        vec3 o = hit ? v3_madd(h.p, d, 1e-5) : c->position;
-        int hit2 = geometry_intersect(s->geometry, o, d, 0.0, INFINITY, &h);
-        struct beam_query q = {o, d, hit2 ? h.t : 10.0, 0, 1 << 30, kind};
-        struct counter k = {0};
-        beam_bvh_query(bvh, &q, visit, &k);
-        total += k.found;
+#pragma omp parallel for schedule(dynamic, 8) num_threads(threads) reduction(+ : total)
+    for (int i = 0; i < qw * qh * repeat; i++) {
+        int quad = i % (qw * qh), x = 2 * (quad % qw), y = 2 * (quad / qw);
+        struct beam_query q[4];
+        struct counter k[4] = {{0}, {0}, {0}, {0}};
+        void *ctx[4] = {&k[0], &k[1], &k[2], &k[3]};
+        int n = 0;
+        for (int dy = 0; dy < 2; dy++)
+            for (int dx = 0; dx < 2; dx++)
+                if (x + dx < c->width && y + dy < c->height)
+                    q[n++] = query_of(s, (y + dy) * c->width + x + dx, kind);
+        if (batch)
+            beam_bvh_query_batch(bvh, q, n, visit, ctx);
+        else
+            for (int j = 0; j < n; j++)
+                beam_bvh_query(bvh, &q[j], visit, ctx[j]);
+        for (int j = 0; j < n; j++)
+            total += k[j].found;
     }
     *found = total;
     return render_now_seconds() - t0;
@@ -84,19 +107,24 @@ int main(int argc, char **argv)
         t0 = render_now_seconds();
         beam_bvh_build(&bvh, pt.beams.beams, beams, radius, threads);
         double build = render_now_seconds() - t0;
-        long found;
+        long found, found_b;
         int repeat = 2;
-        double q = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, &found);
+        double q = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, 0, &found);
+        double qb = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, 1, &found_b);
         double queries = (double)s->camera.width * s->camera.height * repeat;
         printf("%s threads=%d paths=%d stored=%zu trace=%.3fs paths/s=%.0f stored/s=%.0f\n", what, threads, paths,
                beams, trace, paths / trace, beams / trace);
-        printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m, %zu pieces, %.1f MB)\n", what, threads, build, beams, radius,
-               bvh.n_pieces, beam_bvh_bytes(&bvh) / 1e6);
+        printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m, %zu pieces, %.1f MB)\n", what, threads, build,
+               beams, radius, bvh.n_pieces, beam_bvh_bytes(&bvh) / 1e6);
         printf("%s threads=%d queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what, threads, queries, q,
                queries / q, found / queries);
+        printf("%s threads=%d batched (2x2 rays) queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what,
+               threads, queries, qb, queries / qb, found_b / queries);
         if (csv) {
             fprintf(csv, "%s_trace,%d,%d,%zu,%.4f,%.0f\n", what, threads, paths, beams, trace, beams / trace);
             fprintf(csv, "%s_query,%d,%.0f,%.1f,%.4f,%.0f\n", what, threads, queries, found / queries, q, queries / q);
+            fprintf(csv, "%s_query_batched,%d,%.0f,%.1f,%.4f,%.0f\n", what, threads, queries, found_b / queries, qb,
+                    queries / qb);
         }
         beam_bvh_fini(&bvh);
         photon_tracer_fini(&pt);

@@ -14,8 +14,20 @@ static inline rgb rgb_add(rgb a, rgb b) { return rgb_make(a.r + b.r, a.g + b.g, 
 static inline rgb rgb_sub(rgb a, rgb b) { return rgb_make(a.r - b.r, a.g - b.g, a.b - b.b); }
 static inline rgb rgb_mul(rgb a, rgb b) { return rgb_make(a.r * b.r, a.g * b.g, a.b * b.b); }
 static inline rgb rgb_scale(rgb a, double s) { return rgb_make(a.r * s, a.g * s, a.b * s); }
-static inline rgb rgb_exp_neg(rgb a, double d) { return rgb_make(exp(-a.r * d), exp(-a.g * d), exp(-a.b * d)); }
-static inline double rgb_max(rgb a) { return fmax(a.r, fmax(a.g, a.b)); }
+/* exp(-a d) per channel; one exp for a grey a (the common case in the hot loops) */
+static inline rgb rgb_exp_neg(rgb a, double d)
+{
+    if (a.r == a.g && a.g == a.b) {
+        double e = exp(-a.r * d);
+        return rgb_make(e, e, e);
+    }
+    return rgb_make(exp(-a.r * d), exp(-a.g * d), exp(-a.b * d));
+}
+static inline double rgb_max(rgb a)
+{
+    double m = a.r > a.g ? a.r : a.g;
+    return m > a.b || m != m ? m : a.b;
+}
 static inline double rgb_avg(rgb a) { return (a.r + a.g + a.b) * (1.0 / 3.0); }
 static inline double rgb_luminance(rgb a) { return 0.2126 * a.r + 0.7152 * a.g + 0.0722 * a.b; }
 static inline int rgb_is_black(rgb a) { return a.r == 0 && a.g == 0 && a.b == 0; }

@@ -160,14 +160,18 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
 /* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. */
 static void box_pulse(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
 {
-    int j0 = (int)floor((lo - f->t_min_ns) / f->bin_ns), j1 = (int)floor((hi - f->t_min_ns) / f->bin_ns);
-    j0 = j0 < 0 ? 0 : j0;
-    j1 = j1 > f->bins - 1 ? f->bins - 1 : j1;
+    /* bin indices by truncation, clamped first (a bin below 0 then reads as 0 and adds
+     * no overlap); no libm calls in this hot path */
+    double inv = 1.0 / f->bin_ns, x0 = (lo - f->t_min_ns) * inv, x1 = (hi - f->t_min_ns) * inv;
+    if (!(x1 >= 0) || !(x0 < f->bins))
+        return;
+    int j0 = x0 > 0 ? (int)x0 : 0, j1 = x1 < f->bins - 1 ? (int)x1 : f->bins - 1;
+    double scale = 1.0 / (hi - lo);
     for (int j = j0; j <= j1; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
-        double overlap = fmin(b, hi) - fmax(a, lo);
+        double overlap = (b < hi ? b : hi) - (a > lo ? a : lo);
         if (overlap > 0)
-            add_bin(bins, j, v, overlap / (hi - lo));
+            add_bin(bins, j, v, overlap * scale);
     }
 }
 

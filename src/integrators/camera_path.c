@@ -46,16 +46,20 @@ static void trace_camera(const struct cam *c, double u, double v)
     double opl = 0.0;
     int events = 0;
     for (int guard = 0; guard < 10000; guard++) {
+        /* past the window's reach nothing more of this path can be seen */
+        if (!(opl <= c->camera_opl_max))
+            return;
         struct hit h;
         int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
         double t_hit = hit ? h.t : INFINITY;
-        /* the beam estimate along the medium segment */
+        /* the beam estimate along the medium segment, up to the window's reach */
         if (reg.medium >= 0) {
             const struct medium *m = &s->media[reg.medium];
             if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
                 struct segment g = {c, m, w, beta, opl, reg.eta};
                 const beam_visit_fn visit = c->kernel->visit;
-                struct beam_query q = {o, w, t_hit, reg.medium, c->max_bounces - 1 - events, c->kernel->query};
+                double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
+                struct beam_query q = {o, w, s_max, reg.medium, c->max_bounces - 1 - events, c->kernel->query};
                 beam_bvh_query(c->bvh, &q, visit, &g);
             }
             beta = rgb_mul(beta, medium_transmittance(m, t_hit));

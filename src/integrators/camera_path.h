@@ -36,6 +36,8 @@ struct cam {
     const struct estimator_kernel *kernel;  /* the medium kernel */
     const struct estimator_kernel *surface; /* the surface photon kernel */
     int footprint_exact, long_beams, unwarp, max_bounces, rr_depth;
+    double camera_opl_max; /* metres: past this camera optical path nothing can land in
+                              the film's window (photons/time_window.h; INFINITY: no cut) */
     int px, py;
     rng *r;
 };

@@ -73,6 +73,7 @@
 #include "photons/beam_bvh.h"
 #include "photons/photon_tracer.h"
 #include "photons/progressive.h"
+#include "photons/time_window.h"
 #include "photons/surface_photons.h"
 #include "scene/scene.h"
 
@@ -235,8 +236,13 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
 {
     const struct pb_settings *set = s->integrator.settings;
     ptpb_status st;
+    /* the time cuts: light paths end at the kernel's widest reach past the window */
+    struct time_window win;
+    time_window_init(&win, s, film->windowed, film->t_min_ns, film->t_max_ns, film->unwarp, set->time_bandwidth,
+                     set->kernel->query == BEAM_QUERY_CHORD);
     struct photon_settings ps = {set->photons, s->integrator.max_bounces, s->integrator.rr_depth, set->long_beams,
-                                 set->surface_photons, film->seed, film->windowed ? film->t_max_ns : INFINITY,
+                                 set->surface_photons, film->seed,
+                                 film->windowed ? film->t_max_ns + set->time_bandwidth : INFINITY,
                                  set->kernel->points};
     struct photon_tracer pt;
     if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
@@ -257,7 +263,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
-                       s->integrator.rr_depth, 0, 0, NULL};
+                       s->integrator.rr_depth, INFINITY, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set->iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;
@@ -268,13 +274,16 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
         }
         if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
             break;
-        if ((st = beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads)) != PTPB_OK)
+        time_window_set_bandwidth(&win, sched.T);
+        if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads, time_window_span,
+                                       &win)) != PTPB_OK)
             break;
         if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
             break;
         base.R = sched.R;
         base.R_s = sched_s.R;
         base.T = sched.T;
+        base.camera_opl_max = film->unwarp ? INFINITY : win.camera_opl_hi;
         stop = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
         done = it + 1;
         if (!stop)

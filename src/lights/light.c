@@ -103,3 +103,21 @@ rgb light_total_power(struct light *l, const struct shape *shapes)
 }
 
 double profile_sigma_ns(const struct emission_profile *p) { return p->fwhm_ns / (2.0 * sqrt(2.0 * log(2.0))); }
+
+double profile_first_ns(const struct emission_profile *p)
+{
+    return p->type == PROFILE_GAUSSIAN ? p->t0_ns - 8.0 * profile_sigma_ns(p) : p->t0_ns;
+}
+
+double profile_last_ns(const struct emission_profile *p)
+{
+    switch (p->type) {
+    case PROFILE_PULSE:
+        return p->t0_ns;
+    case PROFILE_CONTINUOUS:
+        return INFINITY;
+    case PROFILE_GAUSSIAN:
+        return p->t0_ns + 8.0 * profile_sigma_ns(p);
+    }
+    return INFINITY;
+}

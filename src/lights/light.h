@@ -61,5 +61,9 @@ rgb light_total_power(struct light *l, const struct shape *shapes);
 
 /* Gaussian profile: standard deviation from the FWHM (ns). */
 double profile_sigma_ns(const struct emission_profile *p);
+/* The emission times (ns) that can matter: the earliest and the latest (INFINITY for a
+ * continuous light; a Gaussian is taken to +-8 sigma). */
+double profile_first_ns(const struct emission_profile *p);
+double profile_last_ns(const struct emission_profile *p);
 
 #endif

@@ -52,8 +52,8 @@ void beam_bvh_init(struct beam_bvh *t)
 {
     t->src = NULL;
     t->beams = NULL;
-    t->order = t->remap = NULL;
-    t->n_beams = t->cap_beams = t->cap_order = t->cap_remap = 0;
+    t->remap = NULL;
+    t->n_beams = t->cap_beams = t->cap_remap = 0;
     t->radius = 0;
     t->nodes = NULL;
     t->pieces = NULL;
@@ -75,7 +75,6 @@ void beam_bvh_fini(struct beam_bvh *t)
     free(t->wide);
     free(t->packets);
     free(t->beams);
-    free(t->order);
     free(t->remap);
     beam_bvh_init(t);
 }
@@ -95,11 +94,8 @@ struct beam_bvh_wide {
 struct beam_bvh_packet {
     float px[4], py[4], pz[4];
     float dx[4], dy[4], dz[4];
-    float len[4];
-    int32_t piece[4];
-    int32_t beam[4];      /* index into t->beams (after sort_beams) */
-    int32_t medium[4], events[4];
-    int32_t n, pad[3];
+    float len[4];         /* < 0: empty lane */
+    int32_t id[4];        /* beam (index into t->beams) << 4 | piece j; -1: empty */
 };
 
 size_t beam_bvh_bytes(const struct beam_bvh *t)
@@ -107,14 +103,14 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
     return t->cap_nodes * sizeof *t->nodes + t->cap_pieces * sizeof *t->pieces + t->cap_boxes * sizeof *t->boxes +
            t->cap_centroids * sizeof *t->centroids + t->cap_wide * sizeof *t->wide +
            t->cap_packets * sizeof *t->packets + t->cap_beams * sizeof *t->beams +
-           (t->cap_order + t->cap_remap) * sizeof(int);
+           t->cap_remap * sizeof(int);
 }
 
 
-static double piece_r = 4.0;
+#define PIECE_R 4.0 /* piece length in radii */
 static int pieces_of(const struct beam *b, double radius)
 {
-    double n = ceil(b->length / (piece_r * radius));
+    double n = ceil(b->length / (PIECE_R * radius));
     return n < 1 ? 1 : (n > BVH_MAX_PIECES ? BVH_MAX_PIECES : (int)n);
 }
 
@@ -256,9 +252,8 @@ static inline float up(double x, float m) { return nextafterf((float)x, FLT_MAX)
 static void fill_packet(struct beam_bvh *t, struct beam_bvh_packet *pk, int lo, int n)
 {
     memset(pk, 0, sizeof *pk);
-    pk->n = n;
     for (int k = 0; k < 4; k++) {
-        pk->piece[k] = -1;
+        pk->id[k] = -1;
         pk->len[k] = -1.0f;
     }
     for (int k = 0; k < n; k++) {
@@ -272,10 +267,7 @@ static void fill_packet(struct beam_bvh *t, struct beam_bvh_packet *pk, int lo, 
         pk->dy[k] = (float)b->d.y;
         pk->dz[k] = (float)b->d.z;
         pk->len[k] = (float)(p->t1 - p->t0);
-        pk->piece[k] = lo + k;
-        pk->beam[k] = p->beam;
-        pk->medium[k] = b->medium;
-        pk->events[k] = b->events;
+        pk->id[k] = lo + k; /* the piece, until sort_beams */
     }
 }
 
@@ -387,24 +379,32 @@ static ptpb_status sort_beams(struct beam_bvh *t, size_t n)
         t->remap[i] = -1;
     size_t m = 0;
     for (size_t i = 0; i < t->n_packets; i++)
-        for (int k = 0; k < t->packets[i].n; k++) {
-            int b = t->pieces[t->packets[i].piece[k]].beam;
+        for (int k = 0; k < 4 && t->packets[i].id[k] >= 0; k++) {
+            int b = t->pieces[t->packets[i].id[k]].beam;
             if (t->remap[b] < 0)
                 t->remap[b] = (int)m++;
         }
-    if (!buffer_reserve((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams, 0) ||
-        !buffer_reserve((void **)&t->order, &t->cap_order, m, sizeof *t->order, 0))
+    if (!buffer_reserve((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     for (size_t i = 0; i < n; i++)
         if (t->remap[i] >= 0) {
-            t->beams[t->remap[i]] = t->src[i];
-            t->order[t->remap[i]] = (int)i;
+            t->beams[t->remap[i]].b = t->src[i];
+            t->beams[t->remap[i]].index = (int)i;
         }
-    for (size_t i = 0; i < t->n_pieces; i++)
-        t->pieces[i].beam = t->remap[t->pieces[i].beam];
+    for (size_t i = 0; i < t->n_pieces; i++) {
+        const struct beam_piece *p = &t->pieces[i];
+        struct beam_bvh_beam *c = &t->beams[t->remap[p->beam]];
+        c->m = p->m;
+        if (p->j == 0)
+            c->a = p->t0;
+        if (p->j + 1 == p->m)
+            c->e = p->t1;
+    }
     for (size_t i = 0; i < t->n_packets; i++)
-        for (int k = 0; k < t->packets[i].n; k++)
-            t->packets[i].beam[k] = t->pieces[t->packets[i].piece[k]].beam;
+        for (int k = 0; k < 4 && t->packets[i].id[k] >= 0; k++) {
+            const struct beam_piece *p = &t->pieces[t->packets[i].id[k]];
+            t->packets[i].id[k] = t->remap[p->beam] << 4 | p->j;
+        }
     t->n_beams = m;
     return PTPB_OK;
 }
@@ -417,8 +417,6 @@ ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t 
 ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads,
                                  beam_span_fn span, void *span_user)
 {
-    if (getenv("PIECE_R"))
-        piece_r = atof(getenv("PIECE_R"));
     t->src = beams;
     t->radius = radius;
     t->n_pieces = t->n_nodes = t->n_wide = t->n_packets = t->n_beams = 0;
@@ -448,7 +446,7 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         int m = pieces_of(&tmp, radius);
         for (int j = 0; j < m; j++) {
             double t0 = a + (e - a) * j / m, t1 = j + 1 == m ? e : a + (e - a) * (j + 1) / m;
-            t->pieces[k] = (struct beam_piece){(int)i, t0, t1};
+            t->pieces[k] = (struct beam_piece){(int)i, (short)j, (short)m, t0, t1};
             t->boxes[k] = piece_box(b, t0, t1, radius);
             t->centroids[k] = box_center(&t->boxes[k]);
             const bbox *x = &t->boxes[k];
@@ -475,11 +473,26 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
 /* Direction components off zero, so the slab products stay finite (no 0 * inf NaNs). */
 static inline double away_from_zero(double x) { return fabs(x) < 1e-30 ? copysign(1e-30, x) : x; }
 
+/* A candidate: piece j of a beam copy, its parameters recomputed as the build made them. */
+struct piece {
+    const struct beam_bvh_beam *c;
+    double t0, t1;
+    int last;
+};
+
+static inline struct piece piece_of(const struct beam_bvh *t, int id)
+{
+    const struct beam_bvh_beam *c = &t->beams[id >> 4];
+    int j = id & 15;
+    struct piece p = {c, c->a + (c->e - c->a) * j / c->m, 0, j + 1 == c->m};
+    p.t1 = p.last ? c->e : c->a + (c->e - c->a) * (j + 1) / c->m;
+    return p;
+}
+
 /* The chord of the ray segment through the beam segment's cylinder of radius R
  * (|x(s) - beam line| <= R and the projection s_b(s) = s_b + (s - s_r) cos in [0, L]);
  * 1 if it is not empty and its middle projects into this piece. */
-static int chord(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
-                 struct beam_hit *h)
+static int chord(const struct beam_bvh *t, const struct beam_query *q, const struct piece *p, struct beam_hit *h)
 {
     const struct beam *b = h->b;
     double half = sqrt(fmax(0.0, t->radius * t->radius - h->u * h->u)) / h->sin_theta;
@@ -495,8 +508,7 @@ static int chord(const struct beam_bvh *t, const struct beam_query *q, const str
     if (!(hi > lo))
         return 0;
     double sb_mid = h->s_b + (0.5 * (lo + hi) - h->s_r) * c;
-    int last = p->t1 >= b->length;
-    if (!(sb_mid >= p->t0 && (sb_mid < p->t1 || (last && sb_mid <= p->t1))))
+    if (!(sb_mid >= p->t0 && (sb_mid < p->t1 || (p->last && sb_mid <= p->t1))))
         return 0;
     h->s_lo = lo;
     h->s_hi = hi;
@@ -504,10 +516,9 @@ static int chord(const struct beam_bvh *t, const struct beam_query *q, const str
 }
 
 /* The closest approach of the ray and the beam's line, tested as the query asks. */
-static int closest(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
-                   struct beam_hit *h)
+static int closest(const struct beam_bvh *t, const struct beam_query *q, const struct piece *p, struct beam_hit *h)
 {
-    const struct beam *b = &t->beams[p->beam];
+    const struct beam *b = &p->c->b;
     vec3 c = v3_cross(q->d, b->d);
     double sin2 = v3_length2(c);
     if (sin2 < 1e-12)
@@ -522,7 +533,7 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     if (u > t->radius)
         return 0;
     h->b = b;
-    h->index = t->order[p->beam];
+    h->index = p->c->index;
     h->s_r = s_r;
     h->s_b = s_b;
     h->u = u;
@@ -532,10 +543,10 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
 }
 
 /* A photon point (the beam's origin) within R of the ray segment. */
-static int near_point(const struct beam_bvh *t, const struct beam_query *q, const struct beam_piece *p,
+static int near_point(const struct beam_bvh *t, const struct beam_query *q, const struct piece *p,
                       struct beam_hit *h)
 {
-    const struct beam *b = &t->beams[p->beam];
+    const struct beam *b = &p->c->b;
     vec3 dd = v3_sub(b->o, q->o);
     double s_r = v3_dot(dd, q->d);
     if (!(s_r >= 0 && s_r < q->s_max))
@@ -544,7 +555,7 @@ static int near_point(const struct beam_bvh *t, const struct beam_query *q, cons
     if (u2 > t->radius * t->radius)
         return 0;
     h->b = b;
-    h->index = t->order[p->beam];
+    h->index = p->c->index;
     h->s_r = h->s_lo = h->s_hi = s_r;
     h->s_b = 0;
     h->u = sqrt(fmax(0.0, u2));
@@ -624,7 +635,8 @@ static inline int slab4(const struct beam_bvh_wide *n, const struct ray4 *r)
 static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind)
 {
     f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
-    int valid = (1 << p->n) - 1;
+    f4 len = f4_load(p->len);
+    int valid = f4_le(r->zero, len);
     f4 slack = f4_mul(r->eps, f4_add(f4_add(f4_abs(ddx), f4_abs(ddy)), f4_add(f4_abs(ddz), r->one)));
     if (kind == BEAM_QUERY_POINT) {
         /* the point's projection on the ray inside the segment, its distance <= R */
@@ -659,7 +671,7 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
     f4 dw = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
     f4 db = f4_add(f4_add(f4_mul(ddx, bx), f4_mul(ddy, by)), f4_mul(ddz, bz));
     f4 num_r = f4_sub(dw, f4_mul(cw, db)), num_b = f4_sub(f4_mul(cw, dw), db);
-    f4 len = f4_load(p->len), neg = f4_sub(r->zero, slack);
+    f4 neg = f4_sub(r->zero, slack);
     f4 hi_b = f4_add(f4_mul(len, sin2), f4_add(slack, f4_mul(r->eps, len)));
     f4 hi_r = f4_add(f4_mul(r->s_max, sin2), f4_add(slack, f4_mul(r->eps, f4_min(r->s_max, f4_set(1e3f)))));
     int inside = f4_le(neg, num_b) & f4_le(num_b, hi_b) & f4_le(neg, num_r) & f4_le(num_r, hi_r);
@@ -671,21 +683,19 @@ static int flush(const struct beam_bvh *t, const struct beam_query *q, const int
                  void *ctx)
 {
     for (int i = 0; i < nq; i++) {
-        const struct beam_piece *p = &t->pieces[queue[i]];
+        struct piece p = piece_of(t, queue[i]);
         struct beam_hit h;
-        if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, p, &h) : closest(t, q, p, &h))
+        if (p.c->b.medium != q->medium || p.c->b.events > q->max_events)
+            continue;
+        if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, &p, &h) : closest(t, q, &p, &h))
             visit(ctx, &h);
     }
     return 0;
 }
 
-#ifdef BVH_STATS
-long bvh_stats[4];
-#endif
-void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)
+/* The query's ray in float lanes. */
+static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
 {
-    if (!t->n_wide || !(q->s_max > 0))
-        return;
     /* the data's margin (built into the boxes) plus the query's: float rounding of o */
     double o_max = fmax(fabs(q->o.x), fmax(fabs(q->o.y), fabs(q->o.z)));
     float m = t->margin + (float)(1e-6 * o_max), s_max = (float)fmin(q->s_max, 1e30);
@@ -695,39 +705,88 @@ void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_v
                      f4_set((float)(1.0 / away_from_zero(q->d.z))), f4_add(ox, mq), f4_add(oy, mq), f4_add(oz, mq),
                      f4_sub(ox, mq), f4_sub(oy, mq), f4_sub(oz, mq), f4_set(s_max + m), f4_set(-m), f4_set(0.0f),
                      f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m), f4_set(4e-6f)};
-    /* candidates wait in a small queue, their beams prefetched, so that the memory
-     * reads of several candidates overlap */
-    int queue[QUEUE], nq = 0;
+    return r;
+}
+
+/* Up to BEAM_BATCH rays walk the tree together: a node is read once for all the rays
+ * that reach it, and each ray sees its own hits in the same (depth-first) order as if it
+ * walked alone, so a batch reports exactly what the single queries report. Candidates
+ * wait in a small queue per ray, their beams prefetched, so that the memory reads of
+ * several candidates overlap. */
+static void query_batch(const struct beam_bvh *t, const struct beam_query *q, int n_rays, beam_visit_fn visit,
+                        void *const *ctx)
+{
+    struct ray4 r[BEAM_BATCH];
+    int live = 0;
+    for (int i = 0; i < n_rays; i++) {
+        r[i] = ray_of(t, &q[i]);
+        if (q[i].s_max > 0)
+            live |= 1 << i;
+    }
+    if (!t->n_wide || !live)
+        return;
+    int queue[BEAM_BATCH][QUEUE], nq[BEAM_BATCH] = {0};
+    /* stack entries: node index << 4 | the rays that reach the node */
     int stack[WIDE_STACK], sp = 0;
-    stack[sp++] = 0;
+    stack[sp++] = live;
     while (sp > 0) {
-        const struct beam_bvh_wide *n = &t->wide[stack[--sp]];
-        int hit = slab4(n, &r);
-        while (hit) {
-            int k = __builtin_ctz((unsigned)hit);
-            hit &= hit - 1;
+        int top = stack[--sp], rays = top & 15;
+        const struct beam_bvh_wide *n = &t->wide[top >> 4];
+        int by_child[4] = {0, 0, 0, 0}, any = 0;
+        for (int i = 0; i < n_rays; i++)
+            if (rays >> i & 1) {
+                int hit = slab4(n, &r[i]);
+                any |= hit;
+                for (; hit; hit &= hit - 1)
+                    by_child[__builtin_ctz((unsigned)hit)] |= 1 << i;
+            }
+        /* fetch every child that will be visited before working on the first */
+        for (int h = any; h; h &= h - 1) {
+            int k = __builtin_ctz((unsigned)h);
+            const char *x = n->child[k] >= 0 ? (const char *)&t->wide[n->child[k]]
+                                             : (const char *)&t->packets[-n->child[k] - 1];
+            __builtin_prefetch(x);
+            __builtin_prefetch(x + 64);
+        }
+        for (; any; any &= any - 1) {
+            int k = __builtin_ctz((unsigned)any);
             if (n->child[k] >= 0) {
-                stack[sp++] = n->child[k];
+                stack[sp++] = n->child[k] << 4 | by_child[k];
                 continue;
             }
-            const struct beam_bvh_packet *pk = &t->packets[-n->child[k] - 1];
-            for (int j = 0; j < n->count[k]; j++, pk++) {
-                int c = candidates4(pk, &r, q->kind);
-                while (c) {
-                    int l = __builtin_ctz((unsigned)c);
-                    c &= c - 1;
-                    if (pk->medium[l] != q->medium || pk->events[l] > q->max_events)
-                        continue;
-                    const char *b = (const char *)&t->beams[pk->beam[l]];
-                    __builtin_prefetch(b);
-                    __builtin_prefetch(b + 64);
-                    __builtin_prefetch(b + sizeof(struct beam) - 1);
-                    queue[nq++] = pk->piece[l];
+            for (int i = 0; i < n_rays; i++) {
+                if (!(by_child[k] >> i & 1))
+                    continue;
+                const struct beam_bvh_packet *pk = &t->packets[-n->child[k] - 1];
+                for (int j = 0; j < n->count[k]; j++, pk++) {
+                    int c = candidates4(pk, &r[i], q[i].kind);
+                    for (; c; c &= c - 1) {
+                        int l = __builtin_ctz((unsigned)c);
+                        const char *b = (const char *)&t->beams[pk->id[l] >> 4];
+                        __builtin_prefetch(b);
+                        __builtin_prefetch(b + 64);
+                        __builtin_prefetch(b + sizeof(struct beam_bvh_beam) - 1);
+                        queue[i][nq[i]++] = pk->id[l];
+                    }
+                    if (nq[i] > QUEUE - 4)
+                        nq[i] = flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);
                 }
-                if (nq > QUEUE - 4)
-                    nq = flush(t, q, queue, nq, visit, ctx);
             }
         }
     }
-    flush(t, q, queue, nq, visit, ctx);
+    for (int i = 0; i < n_rays; i++)
+        flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);
+}
+
+void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)
+{
+    void *c[1] = {ctx};
+    query_batch(t, q, 1, visit, c);
+}
+
+void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
+                          void *const *ctx)
+{
+    for (int i = 0; i < n; i += BEAM_BATCH)
+        query_batch(t, q + i, n - i < BEAM_BATCH ? n - i : BEAM_BATCH, visit, ctx + i);
 }

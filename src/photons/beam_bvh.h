@@ -25,9 +25,20 @@
 
 #define BVH_MAX_PIECES 16
 
+/* Build scratch: piece j of the m pieces of a beam's span. */
 struct beam_piece {
     int beam;        /* index into the beams */
+    short j, m;
     double t0, t1;   /* the piece covers beam parameters [t0, t1) */
+};
+
+/* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces,
+ * piece j covering [a + (e - a) j / m, a + (e - a) (j + 1) / m) (the last one to e). */
+struct beam_bvh_beam {
+    struct beam b;
+    double a, e;
+    int m;
+    int index;       /* in the beams the BVH was built over */
 };
 
 /* The binary build tree (scratch): node i covers pieces [lo, lo + n). */
@@ -44,10 +55,9 @@ struct beam_bvh_packet; /* 4 pieces in SIMD layout (beam_bvh.c) */
 
 struct beam_bvh {
     const struct beam *src;    /* the beams built over (borrowed) */
-    struct beam *beams;        /* the beams that have pieces, copied in the order the
+    struct beam_bvh_beam *beams; /* the beams that have pieces, copied in the order the
                                   tree stores them (queries read them in that order) */
-    int *order;                /* beams[i] is src[order[i]] */
-    size_t n_beams, cap_beams, cap_order;
+    size_t n_beams, cap_beams;
     int *remap;                /* build scratch: src index -> beams index */
     size_t cap_remap;
     double radius;             /* R the boxes are inflated by */
@@ -112,6 +122,12 @@ ptpb_status beam_bvh_build(struct beam_bvh *t, const struct beam *beams, size_t 
 ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, size_t n, double radius, int threads,
                                  beam_span_fn span, void *span_user);
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx);
+/* n queries at once (ctx[i] for query i), BEAM_BATCH at a time walking the tree together:
+ * the same hits, in the same order per query, as n calls of beam_bvh_query, for less
+ * memory traffic when the rays are coherent (neighbouring pixels). */
+#define BEAM_BATCH 4
+void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
+                          void *const *ctx);
 /* Bytes held (capacity). */
 size_t beam_bvh_bytes(const struct beam_bvh *t);
 

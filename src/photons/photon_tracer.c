@@ -34,6 +34,7 @@
 #include "core/status.h"
 #include "core/units.h"
 #include "integrators/transport.h"
+#include "lights/light.h"
 #include "media/spectral.h"
 #include "scene/scene.h"
 
@@ -59,19 +60,6 @@ struct tracer {
     int oom;
     int last_event; /* beams need events <= last_event */
 };
-
-/* Earliest emission time of a profile that can reach the window (ns). */
-static double profile_first_ns(const struct emission_profile *p)
-{
-    switch (p->type) {
-    case PROFILE_PULSE:
-    case PROFILE_CONTINUOUS:
-        return p->t0_ns;
-    case PROFILE_GAUSSIAN:
-        return p->t0_ns - 8.0 * profile_sigma_ns(p);
-    }
-    return p->t0_ns;
-}
 
 ptpb_status photon_tracer_init(struct photon_tracer *pt, const struct ptpb_scene *s,
                                const struct photon_settings *set)
@@ -308,7 +296,11 @@ static void trace_path(struct tracer *t)
     struct walk w;
     if (t->last_event < 0 || !emit(t, &w))
         return;
+    double opl_limit = units_ns_to_opl(t->pt->t_limit_ns[w.light]);
     for (int guard = 0; guard < 100000 && !t->oom; guard++) {
+        /* past the latest time that can be seen, nothing this path leaves counts */
+        if (!(w.opl <= opl_limit))
+            return;
         struct hit h;
         int hit = geometry_intersect(t->s->geometry, w.o, w.d, 0.0, INFINITY, &h);
         double t_surf = hit ? h.t : INFINITY;

@@ -26,7 +26,9 @@ struct photon_settings {
     int long_beams;     /* 1: beams run to the next surface; 0: to the next scattering vertex */
     int surface_photons; /* 1: also leave photons on diffuse surfaces */
     uint64_t seed;      /* render seed */
-    double t_max_ns;    /* end of the film window (INFINITY when not windowed) */
+    double t_max_ns;    /* latest time (ns) at which a contribution can still be seen: the
+                           end of the film window plus the temporal kernel's reach
+                           (INFINITY when not windowed); light paths end there */
     int points;         /* 1: leave photon points at medium scattering vertices instead of
                            beams (zero-length beams, see photon_tracer.c) */
 };
