@@ -10,6 +10,12 @@ endif()
 set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
 option(PTPB_WERROR "Treat warnings as errors" ON)
 option(PTPB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The default build runs on any x86-64 (SSE2); PTPB_NATIVE tunes for this machine's CPU
+# (-O3 -march=native: AVX2/FMA where present). Measured in docs/benchmarks.md.
+option(PTPB_NATIVE "Optimise for the building machine's CPU (-O3 -march=native)" OFF)
+if(PTPB_NATIVE)
+  set(CMAKE_C_FLAGS_RELEASE "-O3 -march=native -DNDEBUG")
+endif()
 
 add_compile_options(-Wall -Wextra -Wswitch -Wno-unused-parameter -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE)
 if(PTPB_WERROR)
@@ -65,6 +71,9 @@ foreach(src ${PTPB_BENCH})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE ptpb_lib)
 endforeach()
+# the peer benchmark checks its accuracy against the tests' closed form
+target_sources(bench_peer PRIVATE ${CMAKE_SOURCE_DIR}/tests/physics_util.c ${CMAKE_SOURCE_DIR}/tests/check.c)
+target_include_directories(bench_peer PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 
 # The Python module and its test (python/CMakeLists.txt); not in the sanitizer build (an
 # ASan-built extension does not load into an uninstrumented python).

@@ -4,7 +4,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_SCENE ?= scenes/cornell_fog.json
 DEMO_OUT ?= out/demo
 
-.PHONY: all deps build demo test test-sanitize bench clean python
+.PHONY: all deps build native demo test test-sanitize bench bench-native clean python
 
 all: build
 
@@ -23,6 +23,11 @@ demo: build
 	@echo "Demo done. PNG frames:   $(DEMO_OUT)/frames/"
 	@echo "           steady image: $(DEMO_OUT)/steady.png"
 	@echo "           cube (NumPy): $(DEMO_OUT)/transient.npy"
+
+# build-native: the same, tuned for this CPU (-O3 -march=native); not portable
+native: deps
+	cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DPTPB_NATIVE=ON
+	cmake --build build-native -j $(JOBS)
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -43,5 +48,8 @@ python: deps $(BUILD)/Makefile
 bench: build
 	bench/run.sh $(BUILD)
 
+bench-native: native
+	bench/run.sh build-native
+
 clean:
-	rm -rf $(BUILD) build-sanitize
+	rm -rf $(BUILD) build-sanitize build-native

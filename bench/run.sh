@@ -8,5 +8,8 @@ csv=bench/results.csv
 echo "# $(date -u +%Y-%m-%dT%H:%MZ) $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 for b in "$build"/bench_*; do
   [ -x "$b" ] || continue
-  "$b" "bench/scenes/cornell_fog_bench.json" "$csv"
+  case "$(basename "$b")" in
+    bench_peer) "$b" "bench/scenes/peer_infinite.json" "$csv" 4 ;;
+    *) "$b" "bench/scenes/cornell_fog_bench.json" "$csv" ;;
+  esac
 done

@@ -37,6 +37,21 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
     camera_path_deposit(c, opl, v, light);
 }
 
+rgb camera_path_segment_tr(const struct segment *g, double s)
+{
+    rgb tr = medium_transmittance(g->m, s);
+    return g->short_ray ? rgb_scale(tr, 1.0 / rgb_avg(tr)) : tr;
+}
+
+/* A short camera ray's free flight (metres): a channel picked uniformly, then its
+ * exponential; P(flight > s) = avg over channels of exp(-sigma_t s). */
+static double free_flight(const struct medium *m, rng *r)
+{
+    double u = rng_uniform(r), x = rng_uniform(r);
+    double sigma = rgb_channel(m->sigma_t, u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2));
+    return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
+}
+
 static void trace_camera(const struct cam *c, double u, double v)
 {
     const struct ptpb_scene *s = c->s;
@@ -55,14 +70,24 @@ static void trace_camera(const struct cam *c, double u, double v)
         /* the beam estimate along the medium segment, up to the window's reach */
         if (reg.medium >= 0) {
             const struct medium *m = &s->media[reg.medium];
+            rgb tr = medium_transmittance(m, t_hit);
             if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
-                struct segment g = {c, m, w, beta, opl, reg.eta};
+                struct segment g = {c, m, w, beta, opl, reg.eta, c->short_rays};
                 const beam_visit_fn visit = c->kernel->visit;
                 double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
-                struct beam_query q = {o, w, s_max, reg.medium, c->max_bounces - 1 - events, c->kernel->query};
+                double flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
+                struct beam_query q = {o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events,
+                                       c->kernel->query};
                 beam_bvh_query(c->bvh, &q, visit, &g);
+                if (c->short_rays) {
+                    /* the flight ended in the medium: the path ends; else the surface is
+                     * reached with probability avg(Tr) */
+                    if (flight < t_hit)
+                        return;
+                    tr = rgb_scale(tr, 1.0 / rgb_avg(tr));
+                }
             }
-            beta = rgb_mul(beta, medium_transmittance(m, t_hit));
+            beta = rgb_mul(beta, tr);
         }
         if (!hit || rgb_is_black(beta))
             return;

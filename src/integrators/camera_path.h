@@ -38,6 +38,7 @@ struct cam {
     int footprint_exact, long_beams, unwarp, max_bounces, rr_depth;
     double camera_opl_max; /* metres: past this camera optical path nothing can land in
                               the film's window (photons/time_window.h; INFINITY: no cut) */
+    int short_rays;  /* medium segments end at a sampled free flight (short camera rays) */
     int px, py;
     rng *r;
 };
@@ -50,7 +51,14 @@ struct segment {
     rgb beta;        /* camera throughput at the segment start */
     double opl;      /* camera -> segment start, metres */
     double eta;
+    int short_ray;   /* the segment ends at a sampled free flight */
 };
+
+/* The camera side's transmittance to distance s along the segment, as the kernels weight
+ * it: Tr(s) on a long camera ray; Tr(s) / P(flight > s) = Tr(s) / avg(Tr(s)) on a short
+ * one (the flight is drawn from the channels' mixture), so that the estimate stays
+ * unbiased (Jarosz et al. 2011, short and long beams). */
+rgb camera_path_segment_tr(const struct segment *g, double s);
 
 /* One diffuse camera vertex, for the surface kernels' visitors. */
 struct gather {

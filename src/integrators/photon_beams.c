@@ -26,6 +26,11 @@
  *                                              camera path ends (2D kernel 1/(pi R_s^2))
  *   surface_radius         metres > 0  radius  R_s,1 (shrinks with beta_R / 2)
  *   surface_kernel         string      "epanechnikov"  surface photons' 2D kernel, or "box"
+ *   camera_rays            string      "long"  "long": camera segments gather all the way
+ *                                              to the surface (weight Tr); "short": to a
+ *                                              free flight drawn per segment (weight
+ *                                              Tr / P(flight > s), unbiased; the path ends
+ *                                              there)
  *
  * Algorithm (Eq. 19-20): every iteration i traces M light paths into beams (photons/),
  * builds a BVH over them with radius R_i, and renders spp_per_iteration camera samples per
@@ -93,6 +98,7 @@ struct pb_settings {
     const struct estimator_kernel *kernel;  /* the medium kernel (kernels/kernel.h) */
     const struct estimator_kernel *surface; /* the surface photon kernel */
     int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
+    int short_rays;               /* camera rays end at a sampled free flight ("camera_rays") */
     enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
     int surface_smooth;           /* surface photons: 2D Epanechnikov kernel (else box) */
 };
@@ -100,11 +106,12 @@ struct pb_settings {
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
                                    "long_beams", "surface_photons", "surface_radius", "temporal_kernel",
-                                   "footprint", "surface_kernel", NULL};
+                                   "footprint", "surface_kernel", "camera_rays", NULL};
 
 static const char *const point_keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "radius",
                                          "alpha", "time_bandwidth", "beta_t", "progressive", "surface_photons",
-                                         "surface_radius", "temporal_kernel", "surface_kernel", NULL};
+                                         "surface_radius", "temporal_kernel", "surface_kernel", "camera_rays",
+                                         NULL};
 
 /* The default radius R_1 (metres), from what the camera sees: RADIUS_PIXELS times the
  * footprint of one pixel at the median distance of the first surfaces seen by a 9 x 9
@@ -171,10 +178,14 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
-    const char *tk, *sk;
+    const char *tk, *sk, *cr;
     if ((st = params_string(&p, "temporal_kernel", "box", &tk)) != PTPB_OK ||
-        (st = params_string(&p, "surface_kernel", "epanechnikov", &sk)) != PTPB_OK)
+        (st = params_string(&p, "surface_kernel", "epanechnikov", &sk)) != PTPB_OK ||
+        (st = params_string(&p, "camera_rays", "long", &cr)) != PTPB_OK)
         return st;
+    o->short_rays = strcmp(cr, "short") == 0;
+    if (!o->short_rays && strcmp(cr, "long") != 0)
+        return params_error(&p, "camera_rays", "expected \"long\" or \"short\", got \"%s\"", cr);
     o->surface_smooth = strcmp(sk, "epanechnikov") == 0;
     if (!o->surface_smooth && strcmp(sk, "box") != 0)
         return params_error(&p, "surface_kernel", "expected \"epanechnikov\" or \"box\", got \"%s\"", sk);
@@ -188,6 +199,9 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     o->footprint_exact = strcmp(footprint, "exponential") == 0;
     if (!o->footprint_exact && strcmp(footprint, "uniform") != 0)
         return params_error(&p, "footprint", "expected \"exponential\" or \"uniform\", got \"%s\"", footprint);
+    if (o->short_rays && o->kernel->query == BEAM_QUERY_CHORD && !o->footprint_exact)
+        return params_error(&p, "camera_rays",
+                            "short camera rays need the exponential footprint with the 2d kernel, got \"uniform\"");
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
     if (!(o->surface_radius > 0))
@@ -217,6 +231,7 @@ static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, 
         film_setting_bool(film, "long_beams", set->long_beams);
     if (set->kernel->query == BEAM_QUERY_CHORD)
         film_setting_string(film, "footprint", set->footprint_exact ? "exponential" : "uniform");
+    film_setting_string(film, "camera_rays", set->short_rays ? "short" : "long");
     film_setting_number(film, "radius_m", set->radius);
     film_setting_bool(film, "surface_photons", set->surface_photons);
     film_setting_number(film, "surface_radius_m", set->surface_radius);
@@ -236,13 +251,19 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
 {
     const struct pb_settings *set = s->integrator.settings;
     ptpb_status st;
-    /* the time cuts: light paths end at the kernel's widest reach past the window */
+    /* The time cuts (photons/time_window.h): light paths end at the kernel's widest reach
+     * past the window, beams keep only the part that can land in it, camera segments end
+     * where nothing can. The 2D kernel's uniform footprint (Eq. 16) spreads a chord's
+     * integral over the chord's whole time range, so cutting a chord would move light in
+     * time: there beams are kept or dropped whole and neither beams nor camera segments
+     * are cut. */
+    int cut_chords = !(set->kernel->query == BEAM_QUERY_CHORD && !set->footprint_exact);
     struct time_window win;
     time_window_init(&win, s, film->windowed, film->t_min_ns, film->t_max_ns, film->unwarp, set->time_bandwidth,
                      set->kernel->query == BEAM_QUERY_CHORD);
     struct photon_settings ps = {set->photons, s->integrator.max_bounces, s->integrator.rr_depth, set->long_beams,
                                  set->surface_photons, film->seed,
-                                 film->windowed ? film->t_max_ns + set->time_bandwidth : INFINITY,
+                                 film->windowed && cut_chords ? film->t_max_ns + set->time_bandwidth : INFINITY,
                                  set->kernel->points};
     struct photon_tracer pt;
     if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
@@ -263,7 +284,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
-                       s->integrator.rr_depth, INFINITY, 0, 0, NULL};
+                       s->integrator.rr_depth, INFINITY, 0, 0, 0, NULL};
     struct progress prog;
     progress_begin(&prog, set->iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;
@@ -283,7 +304,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
         base.R = sched.R;
         base.R_s = sched_s.R;
         base.T = sched.T;
-        base.camera_opl_max = film->unwarp ? INFINITY : win.camera_opl_hi;
+        base.camera_opl_max = film->unwarp || !cut_chords ? INFINITY : win.camera_opl_hi;
+        base.short_rays = set->short_rays;
         stop = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
         done = it + 1;
         if (!stop)

@@ -107,7 +107,9 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
 }
 
 
-#define PIECE_R 4.0 /* piece length in radii */
+#ifndef PIECE_R
+#define PIECE_R 8.0 /* piece length in radii (4: 1.6x the memory, no faster) */
+#endif
 static int pieces_of(const struct beam *b, double radius)
 {
     double n = ceil(b->length / (PIECE_R * radius));
@@ -334,11 +336,43 @@ static void collapse(struct beam_bvh *t, size_t w, int i)
     }
 }
 
+/* The wide nodes and packets that collapse() makes of binary node i (interior). */
+static void count_wide(const struct beam_bvh *t, int i, size_t *wide, size_t *packets)
+{
+    int kids[4] = {t->nodes[i].first, t->nodes[i].right, -1, -1}, n = 2;
+    while (n < 4) {
+        int best = -1;
+        double area = -1;
+        for (int k = 0; k < n; k++)
+            if (!is_leaf(t, kids[k]) && box_area(t->nodes[kids[k]].box) > area) {
+                area = box_area(t->nodes[kids[k]].box);
+                best = k;
+            }
+        if (best < 0)
+            break;
+        int open = kids[best];
+        kids[best] = t->nodes[open].first;
+        kids[n++] = t->nodes[open].right;
+    }
+    ++*wide;
+    for (int k = 0; k < n; k++) {
+        if (is_leaf(t, kids[k]))
+            *packets += (size_t)(t->nodes[kids[k]].n + 3) / 4;
+        else
+            count_wide(t, kids[k], wide, packets);
+    }
+}
+
 static ptpb_status build_wide(struct beam_bvh *t)
 {
-    /* at most one wide node per 2 binary interior nodes + 1, one packet per piece */
-    if (!buffer_reserve((void **)&t->wide, &t->cap_wide, t->n_pieces + 1, sizeof *t->wide, 0) ||
-        !buffer_reserve((void **)&t->packets, &t->cap_packets, t->n_pieces + 1, sizeof *t->packets, 0))
+    /* exactly what collapse() will make (it never reallocates) */
+    size_t n_wide = 1, n_packets = (size_t)(t->nodes[0].n + 3) / 4;
+    if (!is_leaf(t, 0)) {
+        n_wide = n_packets = 0;
+        count_wide(t, 0, &n_wide, &n_packets);
+    }
+    if (!buffer_reserve((void **)&t->wide, &t->cap_wide, n_wide, sizeof *t->wide, 0) ||
+        !buffer_reserve((void **)&t->packets, &t->cap_packets, n_packets, sizeof *t->packets, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", t->n_pieces);
     t->n_wide = 1;
     t->n_packets = 0;
@@ -611,6 +645,7 @@ struct ray4 {
     f4 s_max, t_min, zero, one;
     f4 r_m;   /* R grown by its rounding and the margin */
     f4 eps;   /* relative rounding of the float tests, per metre of |dd|_1 */
+    f4 m;     /* the margin: rounding of the coordinates themselves (data and ray) */
 };
 
 /* Bit k set where the ray segment meets child box k (each grown by the query margin). */
@@ -637,7 +672,7 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
     f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
     f4 len = f4_load(p->len);
     int valid = f4_le(r->zero, len);
-    f4 slack = f4_mul(r->eps, f4_add(f4_add(f4_abs(ddx), f4_abs(ddy)), f4_add(f4_abs(ddz), r->one)));
+    f4 slack = f4_add(r->m, f4_mul(r->eps, f4_add(f4_add(f4_abs(ddx), f4_abs(ddy)), f4_add(f4_abs(ddz), r->one))));
     if (kind == BEAM_QUERY_POINT) {
         /* the point's projection on the ray inside the segment, its distance <= R */
         f4 s = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
@@ -704,7 +739,7 @@ static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
                      f4_set((float)(1.0 / away_from_zero(q->d.x))), f4_set((float)(1.0 / away_from_zero(q->d.y))),
                      f4_set((float)(1.0 / away_from_zero(q->d.z))), f4_add(ox, mq), f4_add(oy, mq), f4_add(oz, mq),
                      f4_sub(ox, mq), f4_sub(oy, mq), f4_sub(oz, mq), f4_set(s_max + m), f4_set(-m), f4_set(0.0f),
-                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m), f4_set(4e-6f)};
+                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m), f4_set(4e-6f), mq};
     return r;
 }
 

@@ -1,7 +1,7 @@
 /* beam_bvh.h - a bounding volume hierarchy over photon beams, queried by camera ray
  * segments for the beam x beam estimates (Jarosz et al. 2011).
  *
- * Each beam is diced into up to BVH_MAX_PIECES pieces of about 4 R so that the
+ * Each beam is diced into up to BVH_MAX_PIECES pieces of about 8 R so that the
  * axis-aligned boxes (each piece's segment inflated by R) stay tight for oblique beams.
  * Only the part of a beam that can still be seen is diced (beam_bvh_build's span
  * callback: e.g. the times that can reach the film's window). The tree is a binned-SAH

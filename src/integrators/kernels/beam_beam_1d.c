@@ -26,7 +26,7 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     if (!(p_reach > 0))
         return;
     tr_b = rgb_scale(tr_b, 1.0 / p_reach);
-    rgb tr_r = medium_transmittance(m, h->s_r);
+    rgb tr_r = camera_path_segment_tr(g, h->s_r);
     double k1 = 0.5 / c->R;
     rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
     v = rgb_scale(v, k1 * ph / h->sin_theta);

@@ -52,6 +52,8 @@ static void visit_beam2d(void *ctx, const struct beam_hit *h)
         if (!(p_reach > 0))
             return;
         tr = rgb_scale(tr, 1.0 / p_reach);
+        if (g->short_ray) /* the camera side's P(flight > s_r) at the sampled point */
+            tr = rgb_scale(tr, 1.0 / rgb_avg(medium_transmittance(m, a + x)));
         rgb v = rgb_mul(base, rgb_scale(tr, 1.0 / pdf));
         double opl = opl_a + (opl_b - opl_a) * (len > 0 ? x / len : 0.5);
         camera_path_deposit_kernel(c, opl + units_ns_to_opl(delay), v, b->light);

@@ -19,7 +19,7 @@ static void visit_point(void *ctx, const struct beam_hit *h)
     const struct medium *m = g->m;
     const struct beam *b = h->b;
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
-    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), medium_transmittance(m, h->s_r));
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), camera_path_segment_tr(g, h->s_r));
     v = rgb_scale(v, ph / (PTPB_PI * c->R * c->R));
     double opl = b->opl0;
     if (!c->unwarp)

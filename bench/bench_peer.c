@@ -1,0 +1,123 @@
+/* bench_peer.c - the peer case of issue 8 (bench/scenes/peer_infinite.json): an infinite
+ * medium (sigma_s 0.5, sigma_a 0.1 /m, isotropic), a point light, the camera inside,
+ * 64 x 64 pixels, 200 bins of 0.1 ns (0-20 ns, unwarped), beam x beam 1D, 1e5 light paths
+ * per iteration, max_bounces 1, R_1 5 cm, temporal box T_1 0.15 ns.
+ * Prints, for 1 and 2 threads: seconds per iteration of the whole cube; the image means at
+ * 6, 8 and 10 ns against the exact single scattering (tests/physics_util.c, equiangular
+ * quadrature); seconds per iteration of one 0.1 ns gate at 8 ns (t_min 7.95, t_max 8.05,
+ * 1 bin); the peak resident memory next to film + one iteration's beams and BVH.
+ * Usage: bench_peer [SCENE] [CSV] [ITERATIONS] */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <sys/resource.h>
+
+#include "film/film.h"
+#include "integrators/integrator.h"
+#include "photons/beam_bvh.h"
+#include "photons/photon_tracer.h"
+#include "physics_util.h"
+#include "scene/scene.h"
+
+static double render_time(const char *path, const char *const *set, int n_set, int threads, ptpb_film **out)
+{
+    ptpb_scene *s;
+    if (ptpb_scene_load(path, set, n_set, NULL, &s) != PTPB_OK) {
+        fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());
+        exit(2);
+    }
+    ptpb_render_options o;
+    ptpb_render_options_default(&o);
+    o.threads = threads;
+    o.quiet = 1;
+    double t0 = render_now_seconds();
+    if (ptpb_render(s, &o, out) != PTPB_OK) {
+        fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());
+        exit(2);
+    }
+    double t = render_now_seconds() - t0;
+    ptpb_scene_destroy(s);
+    return t;
+}
+
+/* Mean over pixels and channels of bin j. */
+static double image_mean(const float *d, int w, int h, int bins, int j)
+{
+    double sum = 0;
+    for (int p = 0; p < w * h; p++)
+        for (int k = 0; k < 3; k++)
+            sum += d[((size_t)p * bins + j) * 3 + k];
+    return sum / (3.0 * w * h);
+}
+
+int main(int argc, char **argv)
+{
+    const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/peer_infinite.json";
+    FILE *csv = argc > 2 && argv[2][0] ? fopen(argv[2], "a") : NULL;
+    int iterations = argc > 3 ? atoi(argv[3]) : 4;
+    char it[64];
+    snprintf(it, sizeof it, "integrator.iterations=%d", iterations);
+    const char *cube[] = {it};
+    const char *gate[] = {it, "transient.t_min=7.95", "transient.t_max=8.05", "transient.bins=1"};
+    ptpb_scene *s;
+    if (ptpb_scene_load(path, cube, 1, NULL, &s) != PTPB_OK) {
+        fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());
+        return 2;
+    }
+    int w = s->camera.width, h = s->camera.height, bins = s->transient.bins;
+    double *ref = malloc(sizeof(double) * (size_t)w * h * bins * 3);
+    phys_single_scatter_reference(s, 2, 4000, NULL, ref);
+    double ref_mean[3];
+    float *reff = malloc(sizeof(float) * (size_t)w * h * bins * 3);
+    for (size_t i = 0; i < (size_t)w * h * bins * 3; i++)
+        reff[i] = (float)ref[i];
+    const int at[3] = {60, 80, 100}; /* bins [6, 6.1), [8, 8.1), [10, 10.1) ns */
+    for (int k = 0; k < 3; k++)
+        ref_mean[k] = image_mean(reff, w, h, bins, at[k]);
+    double cube_s[2] = {0, 0};
+    for (int threads = 1; threads <= 2; threads++) {
+        ptpb_film *f, *g;
+        double t = render_time(path, cube, 1, threads, &f) / iterations;
+        double tg = render_time(path, gate, 4, threads, &g) / iterations;
+        cube_s[threads - 1] = t;
+        const float *d = ptpb_film_data(f);
+        printf("peer threads=%d cube: %.3f s/iteration; gate (1 bin at 8 ns): %.3f s/iteration (%.3f of the cube)\n",
+               threads, t, tg, tg / t);
+        for (int k = 0; k < 3; k++) {
+            double m = image_mean(d, w, h, bins, at[k]);
+            printf("peer threads=%d image mean at %d ns: %.6g, exact single scattering %.6g (%+.2f%%)\n", threads,
+                   at[k] / 10, m, ref_mean[k], 100.0 * (m / ref_mean[k] - 1.0));
+        }
+        if (csv) {
+            fprintf(csv, "peer_cube,%d,%d,%d,%d,%d,%.4f,%.4f\n", threads, w, h, bins, iterations, t, 1.0 / t);
+            fprintf(csv, "peer_gate,%d,%d,%d,1,%d,%.4f,%.4f\n", threads, w, h, iterations, tg, 1.0 / tg);
+        }
+        ptpb_film_destroy(f);
+        ptpb_film_destroy(g);
+    }
+    printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    double peak = ru.ru_maxrss / 1024.0;
+    /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it) */
+    struct photon_settings ps = {100000, s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, 1, 20.15, 0};
+    struct photon_tracer pt;
+    photon_tracer_init(&pt, s, &ps);
+    photon_tracer_run(&pt, s, 0, 2);
+    struct beam_bvh bvh;
+    beam_bvh_init(&bvh);
+    beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, 0.05, 2);
+    double film_mb = ((double)w * h * bins * 3 * sizeof(float) + (double)w * h * 3 * sizeof(double)) / 1048576.0;
+    double beams_mb = pt.beams.n * sizeof(struct beam) / 1048576.0, bvh_mb = beam_bvh_bytes(&bvh) / 1048576.0;
+    printf("peer memory: peak resident %.1f MiB; film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces, capacity) = "
+           "%.1f MiB\n",
+           peak, film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, film_mb + beams_mb + bvh_mb);
+    beam_bvh_fini(&bvh);
+    photon_tracer_fini(&pt);
+    if (csv)
+        fclose(csv);
+    free(ref);
+    free(reff);
+    ptpb_scene_destroy(s);
+    return 0;
+}

@@ -1,0 +1,176 @@
+/* test_beam_queries.c - the beam BVH's query engine (photons/beam_bvh.h) against brute
+ * force: batched queries (beam_bvh_query_batch) report exactly the hits of single
+ * queries, in the same order per ray, for the 1D, chord and point queries; beams limited
+ * to spans (beam_bvh_build_spans) report exactly the brute-force hits whose closest point
+ * on the beam lies inside the span; beams far from the origin (float rounding of the
+ * single-precision tests) lose nothing. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "core/rng.h"
+#include "core/sampling.h"
+#include "photons/beam_bvh.h"
+
+enum { NB = 4000, NR = 200, MAX_HITS = 4096 };
+
+struct record {
+    int n;
+    int index[MAX_HITS];
+    double s_r[MAX_HITS];
+};
+
+static void record_hit(void *ctx, const struct beam_hit *h)
+{
+    struct record *r = ctx;
+    if (r->n < MAX_HITS) {
+        r->index[r->n] = h->index;
+        r->s_r[r->n] = h->s_r;
+    }
+    r->n++;
+}
+
+static void make_beams(struct beam *beams, int points, vec3 offset, rng *r)
+{
+    for (int i = 0; i < NB; i++) {
+        vec3 o = v3_add(offset, v3(rng_uniform(r), rng_uniform(r), rng_uniform(r)));
+        vec3 d = sample_uniform_sphere(rng_uniform(r), rng_uniform(r));
+        memset(&beams[i], 0, sizeof beams[i]);
+        beams[i].o = o;
+        beams[i].d = d;
+        beams[i].length = points ? 0.0 : 0.4 * rng_uniform(r);
+        beams[i].phi = beams[i].dpdf = rgb_gray(1);
+        beams[i].eta = 1;
+        beams[i].opl0 = 3.0 * rng_uniform(r);
+    }
+}
+
+static struct beam_query make_query(vec3 offset, enum beam_query_kind kind, rng *r)
+{
+    vec3 o = v3_add(offset, v3(-0.2 + 1.4 * rng_uniform(r), -0.2 + 1.4 * rng_uniform(r), -0.2));
+    vec3 d = v3_normalize(v3(rng_uniform(r) - 0.5, rng_uniform(r) - 0.5, 1.0));
+    struct beam_query q = {o, d, 0.5 + rng_uniform(r), 0, 10, kind};
+    return q;
+}
+
+/* Brute force: is beam b hit by q (restricted to beam parameters [a, e])? */
+static int brute(const struct beam *b, const struct beam_query *q, double R, double a, double e)
+{
+    vec3 dd = v3_sub(b->o, q->o);
+    if (q->kind == BEAM_QUERY_POINT) {
+        double s_r = v3_dot(dd, q->d);
+        return s_r >= 0 && s_r < q->s_max && v3_length2(v3_sub(dd, v3_scale(q->d, s_r))) <= R * R;
+    }
+    vec3 c = v3_cross(q->d, b->d);
+    double sin2 = v3_length2(c), cw = v3_dot(q->d, b->d), dw = v3_dot(dd, q->d), db = v3_dot(dd, b->d);
+    double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2;
+    return s_r >= 0 && s_r < q->s_max && s_b >= a && s_b < e && fabs(v3_dot(dd, c)) / sqrt(sin2) <= R;
+}
+
+/* The span callback of the test: the middle half of each beam, and every fifth beam dropped. */
+static int middle_half(void *user, const struct beam *b, double *a, double *e)
+{
+    const struct beam *base = user;
+    if ((b - base) % 5 == 0)
+        return 0;
+    *a = 0.25 * b->length;
+    *e = 0.75 * b->length;
+    return 1;
+}
+
+static void test_batch_equals_single(void)
+{
+    static struct beam beams[NB];
+    static struct record single[4], batch[4];
+    const enum beam_query_kind kinds[] = {BEAM_QUERY_1D, BEAM_QUERY_CHORD, BEAM_QUERY_POINT};
+    rng r = rng_make(5, 1, 2);
+    int mismatches = 0, hits = 0;
+    for (int k = 0; k < 3; k++) {
+        make_beams(beams, kinds[k] == BEAM_QUERY_POINT, v3(0, 0, 0), &r);
+        struct beam_bvh bvh;
+        beam_bvh_init(&bvh);
+        CHECK(beam_bvh_build(&bvh, beams, NB, 0.04, 2) == PTPB_OK);
+        for (int j = 0; j < NR; j++) {
+            /* four neighbouring rays, and a batch of 3 (a partial batch) every other time */
+            struct beam_query q[4];
+            q[0] = make_query(v3(0, 0, 0), kinds[k], &r);
+            for (int i = 1; i < 4; i++) {
+                q[i] = q[0];
+                q[i].d = v3_normalize(v3_add(q[0].d, v3(0.01 * i, -0.005 * i, 0)));
+                q[i].s_max = q[0].s_max * (1.0 - 0.1 * i);
+            }
+            int n = j % 2 ? 3 : 4;
+            void *ctx[4] = {&batch[0], &batch[1], &batch[2], &batch[3]};
+            for (int i = 0; i < n; i++) {
+                single[i].n = batch[i].n = 0;
+                beam_bvh_query(&bvh, &q[i], record_hit, &single[i]);
+            }
+            beam_bvh_query_batch(&bvh, q, n, record_hit, ctx);
+            for (int i = 0; i < n; i++) {
+                hits += single[i].n;
+                if (single[i].n != batch[i].n ||
+                    memcmp(single[i].index, batch[i].index, sizeof(int) * (size_t)(single[i].n < MAX_HITS ? single[i].n : MAX_HITS)) ||
+                    memcmp(single[i].s_r, batch[i].s_r, sizeof(double) * (size_t)(single[i].n < MAX_HITS ? single[i].n : MAX_HITS)))
+                    mismatches++;
+            }
+        }
+        beam_bvh_fini(&bvh);
+    }
+    printf("batched queries: %d hits over 3 x %d batches, %d rays differ from single queries\n", hits, NR, mismatches);
+    CHECK(hits > 1000);
+    CHECK(mismatches == 0);
+}
+
+/* Spans, and beams 1 km from the origin (the single-precision tests' margins). */
+static void test_spans_and_far(void)
+{
+    static struct beam beams[NB];
+    static int count[NB];
+    const vec3 offsets[] = {{0, 0, 0}, {1000, -700, 400}};
+    rng r = rng_make(9, 3, 4);
+    for (int far = 0; far < 2; far++)
+        for (int spans = 0; spans < 2; spans++)
+            for (int points = 0; points < 2; points++) {
+                if (spans && points)
+                    continue;
+                vec3 off = offsets[far];
+                make_beams(beams, points, off, &r);
+                struct beam_bvh bvh;
+                beam_bvh_init(&bvh);
+                const double R = 0.03;
+                CHECK(beam_bvh_build_spans(&bvh, beams, NB, R, 2, spans ? middle_half : NULL, beams) == PTPB_OK);
+                int mismatches = 0, found = 0, dup = 0;
+                for (int j = 0; j < NR; j++) {
+                    struct beam_query q = make_query(off, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, &r);
+                    struct record rec = {0};
+                    beam_bvh_query(&bvh, &q, record_hit, &rec);
+                    memset(count, 0, sizeof count);
+                    for (int i = 0; i < rec.n && i < MAX_HITS; i++)
+                        count[rec.index[i]]++;
+                    for (int i = 0; i < NB; i++) {
+                        double a = 0, e = beams[i].length;
+                        int in = !spans || middle_half(beams, &beams[i], &a, &e);
+                        int expect = in && brute(&beams[i], &q, R, a, points ? INFINITY : e);
+                        found += expect;
+                        dup += count[i] > 1;
+                        mismatches += (count[i] > 0) != expect;
+                    }
+                }
+                printf("%s%s%s: %d brute-force hits over %d rays, %d mismatches, %d reported twice\n",
+                       points ? "points" : "1D beams", spans ? ", middle-half spans" : "",
+                       far ? ", 1 km from the origin" : "", found, NR, mismatches, dup);
+                CHECK(found > 100);
+                CHECK(mismatches == 0);
+                CHECK(dup == 0);
+                beam_bvh_fini(&bvh);
+            }
+}
+
+int main(void)
+{
+    test_batch_equals_single();
+    test_spans_and_far();
+    return check_summary("test_beam_queries");
+}
