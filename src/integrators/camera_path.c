@@ -1,7 +1,15 @@
 /* camera_path.c - the photon methods' camera paths (camera_path.h), from the camera
  * through specular chains (mirror, dielectric: weights with radiance_scale; null
- * boundaries) to the first diffuse surface, where the surface kernel gathers the surface
- * photons within R_s; area lights seen through the chain are added. Along every medium
+ * boundaries) to the first diffuse surface, where direct light comes from next-event
+ * estimation (nee.c, shared with the path tracer: point, spot and area lights, shadow
+ * rays through null boundaries with the media's transmittance, time = camera opl + the
+ * shadow ray's opl) and the rest from the surface kernel, which gathers the surface
+ * photons within R_s (the photon tracer leaves none for light straight from a light, so
+ * nothing is counted twice); area lights seen through the chain are added. MIS: none is
+ * needed. The path ends at the diffuse vertex (no BSDF-sampled direction that could hit
+ * the light NEE sampled), and an emitter hit before it lies behind delta or null vertices
+ * only, which a shadow ray from a diffuse vertex cannot reach; so each technique is
+ * alone on its paths, weight 1. Along every medium
  * segment [0, s_surface) the medium kernel gathers the beams of the same medium within R
  * (the beam BVH query of the kernel's kind). max_bounces counts events as the path tracer
  * does: beams after k events are used by camera paths with s specular events when
@@ -13,6 +21,7 @@
 #include "integrators/camera_path.h"
 #include "integrators/integrator.h"
 #include "integrators/kernels/kernel.h"
+#include "integrators/nee.h"
 #include "integrators/transport.h"
 #include "photons/beam_bvh.h"
 #include "photons/surface_photons.h"
@@ -35,6 +44,19 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
         return;
     }
     camera_path_deposit(c, opl, v, light);
+}
+
+/* Direct light at the diffuse vertex h that ends the camera path (ray direction w, in
+ * region reg, throughput beta, optical path opl from the camera): one NEE sample (nee.c,
+ * the path tracer's), a pulse at its exact time, camera opl + the shadow ray's opl
+ * (unwarp: the shadow ray's only). No MIS: the path never samples a BSDF direction here. */
+static void nee_direct(const struct cam *c, const struct hit *h, vec3 w, struct region reg, rgb beta, double opl)
+{
+    const struct bsdf *b = &c->s->bsdfs[c->s->shapes[h->shape].bsdf];
+    struct nee_vertex x = {h->p, h->n, v3_neg(w), b, reg, beta, 0};
+    struct nee_contrib nc;
+    if (nee_surface(c->s, &x, c->r, &nc))
+        camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
 }
 
 static void trace_camera(const struct cam *c, double u, double v)
@@ -69,9 +91,12 @@ static void trace_camera(const struct cam *c, double u, double v)
             rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
             camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
         }
-        /* the path ends at the first diffuse surface, with the surface photon estimate */
+        /* the path ends at the first diffuse surface: direct light by NEE, the rest by
+         * the surface photon estimate */
         const struct bsdf *b = &s->bsdfs[sh->bsdf];
         if (!bsdf_is_delta(b)) {
+            if (c->nee && events + 1 <= c->max_bounces)
+                nee_direct(c, &h, w, reg, beta, opl);
             if (c->grid && events + 1 <= c->max_bounces) {
                 struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
                 photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);

@@ -2,8 +2,9 @@
  * same pixel sampling and (seed, pixel, sample) streams as the path tracer; they follow
  * specular chains and end at the first diffuse surface. Along every medium segment the
  * medium kernel (kernels/kernel.h) gathers the iteration's beams, and at the diffuse end
- * vertex the surface kernel gathers its surface photons; both deposit through
- * camera_path_deposit_kernel. Depends on the kernel interface only, never on a kernel. */
+ * vertex next-event estimation (nee.h) adds direct light and the surface kernel gathers
+ * its surface photons (light after at least one specular or medium event); the kernels
+ * deposit through camera_path_deposit_kernel, NEE as a pulse at its exact time. Depends on the kernel interface only, never on a kernel. */
 #ifndef PTPB_INTEGRATORS_CAMERA_PATH_H
 #define PTPB_INTEGRATORS_CAMERA_PATH_H
 
@@ -38,6 +39,7 @@ struct cam {
     int footprint_exact, long_beams, unwarp, max_bounces, rr_depth;
     int px, py;
     rng *r;
+    int nee; /* direct light at the diffuse end vertex by next-event estimation (nee.h) */
 };
 
 /* One medium segment of a camera path, for the medium kernels' visitors. */

@@ -2,7 +2,8 @@
  *
  * Volumetric path tracing from the camera. At every non-specular vertex (diffuse surface
  * or medium scattering) next-event estimation samples one light, chosen by power:
- * area lights are combined with BSDF/phase sampling by MIS (power heuristic). Along each
+ * area lights are combined with BSDF/phase sampling by MIS (power heuristic). The
+ * surface NEE is nee.c's, shared with the photon methods' camera paths. Along each
  * medium segment, point and spot lights are also reached by equiangular sampling
  * (Kulla and Fajardo 2012), combined by MIS with the free-flight vertex, which tames the
  * 1/d^2 singularity of NEE near a point light in a medium. Russian roulette after
@@ -36,6 +37,7 @@
 #include "film/film.h"
 #include "film/temporal.h"
 #include "integrators/integrator.h"
+#include "integrators/nee.h"
 #include "integrators/transport.h"
 #include "media/spectral.h"
 #include "photons/progressive.h"
@@ -87,30 +89,16 @@ static void mark_first(struct path *p, double opl)
     }
 }
 
-/* Next-event estimation from a surface vertex x (normal n, towards the camera wo). */
-static void nee_surface(const struct tracer *t, const struct path *p, vec3 x, vec3 n, vec3 wo,
-                        const struct bsdf *b)
+/* Next-event estimation from a surface vertex x (normal n, towards the camera wo), MIS
+ * against the BSDF sampling that continues the path (nee.c, shared with the photon
+ * methods). */
+static void nee_at_surface(const struct tracer *t, const struct path *p, vec3 x, vec3 n, vec3 wo,
+                           const struct bsdf *b)
 {
-    const struct ptpb_scene *s = t->s;
-    double pmf;
-    int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
-    double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r), u3 = rng_uniform(t->r);
-    if (li < 0)
-        return;
-    const struct light *l = &s->lights[li];
-    struct light_sample ls;
-    if (!light_sample_from(l, s->shapes, x, u1, u2, u3, &ls))
-        return;
-    rgb f = rgb_scale(bsdf_eval(b, n, wo, ls.wi), fabs(v3_dot(ls.wi, n)));
-    if (rgb_is_black(f))
-        return;
-    rgb tr;
-    double opl_seg;
-    if (!transport_shadow(s, offset_origin(x, n, ls.wi), ls.wi, ls.dist, p->reg, &tr, &opl_seg))
-        return;
-    double w = ls.pdf_solid > 0 ? mis_power(ls.pdf_solid * pmf, bsdf_pdf(b, n, wo, ls.wi)) : 1.0;
-    rgb v = rgb_scale(rgb_mul(rgb_mul(p->w.beta, f), rgb_mul(ls.li, tr)), w / pmf);
-    deposit(t, p, p->opl + opl_seg, v, l);
+    struct nee_vertex xv = {x, n, wo, b, p->reg, p->w.beta, 1};
+    struct nee_contrib nc;
+    if (nee_surface(t->s, &xv, t->r, &nc))
+        deposit(t, p, p->opl + nc.opl, nc.v, &t->s->lights[nc.light]);
 }
 
 /* Connect a medium point x (reached with weight beta, optical path opl) to light l.
@@ -260,7 +248,7 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
         p->events++;
         if (!bsdf_is_delta(b)) {
             mark_first(p, p->opl);
-            nee_surface(t, p, h->p, h->n, wo, b);
+            nee_at_surface(t, p, h->p, h->n, wo, b);
         }
     }
     struct bsdf_sample bs;

@@ -22,8 +22,10 @@
  *   progressive            bool        true    shrink R (and T) after every iteration
  *   long_beams             bool        false   beams to the next surface (else to the next
  *                                              sampled scattering vertex)
- *   surface_photons        bool        true    photons on diffuse surfaces, gathered where a
- *                                              camera path ends (2D kernel 1/(pi R_s^2))
+ *   surface_photons        bool        true    the first diffuse surface a camera path meets:
+ *                                              direct light by NEE (nee.c) plus photons left
+ *                                              after a specular or medium event (2D kernel
+ *                                              1/(pi R_s^2)); false: diffuse surfaces are black
  *   surface_radius         metres > 0  radius  R_s,1 (shrinks with beta_R / 2)
  *   surface_kernel         string      "epanechnikov"  surface photons' 2D kernel, or "box"
  *
@@ -36,9 +38,11 @@
  * whose variance grows as 1/R^2).
  * Camera paths (same pixel sampling and (seed, pixel, sample) streams as the path
  * tracer) follow specular chains (mirror, dielectric: weights with radiance_scale; null
- * boundaries) and end at the first diffuse surface, where the surface photons within R_s
- * add f_r Phi_p / (pi R_s^2) (progressive photon mapping); area lights seen through the
- * chain are added. Along every medium segment [0, s_surface) each beam of the same medium
+ * boundaries) and end at the first diffuse surface, where next-event estimation (the path
+ * tracer's, nee.c; no MIS, the path ends there) adds direct light at its exact time and
+ * the surface photons within R_s, left only by light that met a specular or medium
+ * event, add f_r Phi_p / (pi R_s^2) (progressive photon mapping); area lights seen
+ * through the chain are added. Along every medium segment [0, s_surface) each beam of the same medium
  * whose closest approach u <= R adds (Eq. 9, 17)
  *   K1(u) Phi_b sigma_s f_p(dot(w_b, -w)) Tr_b(s_b) Tr(s_r) / sin(theta)
  * with Tr_b = exp(-sigma_t s_b) for long beams and exp(-sigma_t s_b) / beam_reach for short
@@ -257,7 +261,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
-                       s->integrator.rr_depth, 0, 0, NULL};
+                       s->integrator.rr_depth, 0, 0, NULL, set->surface_photons};
     struct progress prog;
     progress_begin(&prog, set->iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;

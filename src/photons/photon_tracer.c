@@ -19,8 +19,11 @@
  * zero-length beam at the vertex: flux after the free-flight weight (so the points'
  * density is sigma_s times the fluence, as the beams' is), direction of travel into the
  * vertex, optical path length to the vertex plus the sampled scattering delay.
- * Surface photons: where a walk reaches a non-specular surface with events <= max_bounces
- * - 1, it leaves a photon (before the bounce), for the surface estimate.
+ * Surface photons: where a walk reaches a non-specular surface with
+ * 1 <= events <= max_bounces - 1, it leaves a photon (before the bounce), for the surface
+ * estimate; with no event yet (straight from the light through null boundaries and
+ * unscattering media) it leaves none: the camera paths take that direct light by
+ * next-event estimation (integrators/nee.c), so it is not counted twice.
  * Unbounded media: a segment that meets no surface is cut by beam_cut_distance (nothing
  * later than the film window, or below 1e-4 transmittance, can be seen). */
 #include "photons/photon_tracer.h"
@@ -283,7 +286,9 @@ static int surface_vertex(struct tracer *t, struct walk *w, const struct hit *h)
     const struct ptpb_scene *s = t->s;
     const struct shape *sh = &s->shapes[h->shape];
     const struct bsdf *b = &s->bsdfs[sh->bsdf];
-    if (t->pt->set.surface_photons && !bsdf_is_delta(b) && w->events <= t->last_event)
+    /* events == 0: straight from the light (null boundaries, media crossed without
+     * scattering), which the camera side takes by next-event estimation */
+    if (t->pt->set.surface_photons && !bsdf_is_delta(b) && w->events > 0 && w->events <= t->last_event)
         store_photon(t, w, h);
     if (b->type != BSDF_NULL) {
         if (w->events >= t->last_event)

@@ -24,7 +24,7 @@ struct photon_settings {
     int max_bounces;    /* scattering events per full path, as the path tracer counts them */
     int rr_depth;       /* Russian roulette after this many events */
     int long_beams;     /* 1: beams run to the next surface; 0: to the next scattering vertex */
-    int surface_photons; /* 1: also leave photons on diffuse surfaces */
+    int surface_photons; /* 1: also leave photons on diffuse surfaces (after >= 1 event) */
     uint64_t seed;      /* render seed */
     double t_max_ns;    /* end of the film window (INFINITY when not windowed) */
     int points;         /* 1: leave photon points at medium scattering vertices instead of

@@ -2,7 +2,9 @@
  * the surface radiance estimate (progressive photon mapping, Hachisuka et al. 2008; the
  * transient version of Marco et al. 2019 keeps each photon's time).
  *
- * A photon is left wherever a light path reaches a non-specular surface: position,
+ * A photon is left wherever a light path reaches a non-specular surface after at least
+ * one specular or medium event (direct light is the camera side's next-event estimate):
+ * position,
  * geometric normal, the direction towards where the light came from, the flux it carries,
  * its optical path length (metres) from emission, its light and the events before it.
  * Photons live in an arena reset per iteration; the grid (cells of 2R, hashed, filled by
