@@ -748,8 +748,10 @@ static void test_threads_glass(void)
 
 /* ---------------------------------------------------------------- surface photons */
 
-/* A diffuse plane lit by a point light in vacuum (the scene of test_transport.c): only the
- * surface photons see it. Per pixel rho/pi I cos / d^2 at t = (|x - camera| + |x - light|)
+/* A diffuse plane lit by a point light in vacuum (the scene of test_transport.c): with
+ * one bounce all its light is direct, which the camera paths take by next-event
+ * estimation (the photon tracer leaves no surface photon for it; test_photon_nee.c has
+ * the cases where photons carry the indirect part). Per pixel rho/pi I cos / d^2 at t = (|x - camera| + |x - light|)
  * / c (unwarped: the light side only), sub-pixel quadrature reference. */
 static const char *plane_fmt =
     "{\"bsdfs\": [{\"name\": \"white\", \"type\": \"lambert\", \"albedo\": [0.8, 0.5, 0.2]}],"

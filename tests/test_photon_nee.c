@@ -212,10 +212,15 @@ static void compare_parts(const char *what, const struct phys_stats *a, const st
     free(gp), free(gb), free(gt);
 }
 
-static void test_parts(const char *integ, const char *name, int quick)
+/* quick: half the light paths per iteration, the same tolerances */
+static void test_parts(int quick)
 {
-    char json[4096];
+    char json[4096], integ[512];
     int runs = 6;
+    snprintf(integ, sizeof integ,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 2, \"iterations\": 8,"
+             " \"photons_per_iteration\": %d, \"spp_per_iteration\": 8, \"radius\": 0.01, \"surface_radius\": 0.03}",
+             quick ? 4000 : 8000);
     snprintf(json, sizeof json, parts_fmt, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
     snprintf(json, sizeof json, parts_fmt, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 2}",
@@ -228,8 +233,8 @@ static void test_parts(const char *integ, const char *name, int quick)
     phys_render_stats(sp, runs, 200, &b);
     double t2 = render_now_seconds();
     char what[200];
-    snprintf(what, sizeof what, "plane in fog, point light, 2 bounces, %s (%.1f s and %.1f s)", name, t1 - t0,
-             t2 - t1);
+    snprintf(what, sizeof what, "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons (%.1f s and %.1f s)",
+             t1 - t0, t2 - t1);
     compare_parts(what, &a, &b);
     phys_stats_free(&a);
     phys_stats_free(&b);
@@ -248,11 +253,7 @@ int main(int argc, char **argv)
         test_furnace("photon_beams", quick);
         test_furnace("photon_points", quick);
     }
-    if (!only || strcmp(only, "parts") == 0) {
-        test_parts("{\"type\": \"progressive_photon_beams\", \"max_bounces\": 2, \"iterations\": 8,"
-                   " \"photons_per_iteration\": 20000, \"spp_per_iteration\": 8, \"radius\": 0.01,"
-                   " \"surface_radius\": 0.03}",
-                   "beams 1D", quick);
-    }
+    if (!only || strcmp(only, "parts") == 0)
+        test_parts(quick);
     return check_summary("test_photon_nee");
 }
