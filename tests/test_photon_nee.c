@@ -15,8 +15,11 @@
  *   tracer, per pixel and per time bin, within 5 standard errors of the difference plus
  *   1% of each value (the kernels' bias; the beams' single-scattering cases measure
  *   0.01-0.7% at these radii).
- * PTPB_QUICK=1: fewer iterations or runs; the same tolerances. An argument runs only the
- * case of that name (plane, furnace, parts). */
+ * - lights: the plane under an area light and a spot light, one bounce: the photon method
+ *   (NEE without MIS) against the path tracer (NEE with MIS, and BSDF-sampled hits of the
+ *   area light) within 5 standard errors, per pixel and per time bin;
+ * PTPB_QUICK=1: fewer light paths or runs; the same tolerances. An argument runs only the
+ * case of that name (plane, furnace, lights, parts). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -173,8 +176,9 @@ static const char *parts_fmt =
     " \"transient\": {\"t_min\": 0, \"t_max\": 40, \"bins\": 20}}";
 
 /* Per pixel (over time) and per bin (over pixels) sums of a and b, per channel, compared
- * within 5 standard errors of the difference plus 1% of b's value; and the totals. */
-static void compare_parts(const char *what, const struct phys_stats *a, const struct phys_stats *b)
+ * within 5 standard errors of the difference plus the fraction allow of b's value (the
+ * kernels' bias); and the totals. */
+static void compare_parts(const char *what, const struct phys_stats *a, const struct phys_stats *b, double allow)
 {
     int np = a->w * a->h, T = a->bins;
     size_t n = (size_t)np * T * 3;
@@ -199,7 +203,7 @@ static void compare_parts(const char *what, const struct phys_stats *a, const st
         phys_group_stats(b, sets[k].g, m, mb, sb);
         for (int i = 0; i < m; i++) {
             sa[i] = sqrt(sa[i] * sa[i] + sb[i] * sb[i]);
-            q[i] = 0.01 * mb[i];
+            q[i] = allow * mb[i];
         }
         char name[256];
         snprintf(name, sizeof name, "%s: %s", what, sets[k].name);
@@ -216,7 +220,7 @@ static void compare_parts(const char *what, const struct phys_stats *a, const st
 static void test_parts(int quick)
 {
     char json[4096], integ[512];
-    int runs = 6;
+    int runs = 8;
     snprintf(integ, sizeof integ,
              "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 2, \"iterations\": 8,"
              " \"photons_per_iteration\": %d, \"spp_per_iteration\": 8, \"radius\": 0.01, \"surface_radius\": 0.03}",
@@ -235,7 +239,54 @@ static void test_parts(int quick)
     char what[200];
     snprintf(what, sizeof what, "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons (%.1f s and %.1f s)",
              t1 - t0, t2 - t1);
-    compare_parts(what, &a, &b);
+    compare_parts(what, &a, &b, 0.01);
+    phys_stats_free(&a);
+    phys_stats_free(&b);
+    ptpb_scene_destroy(sb);
+    ptpb_scene_destroy(sp);
+}
+
+/* ---------------------------------------------------------------- area and spot lights */
+
+/* The plane in vacuum under a small area light (a null quad that emits downwards) and a
+ * spot light, one bounce: all light is NEE's, with MIS in the path tracer and none in
+ * the photon method (nothing else samples it there). No kernel is involved, so no bias
+ * allowance: within 5 standard errors of the difference. */
+static const char *lights_fmt =
+    "{\"bsdfs\": [{\"name\": \"white\", \"type\": \"lambert\", \"albedo\": [0.8, 0.5, 0.2]},"
+    "   {\"name\": \"pass\", \"type\": \"null\"}],"
+    " \"primitives\": [{\"type\": \"quad\", \"bsdf\": \"white\", \"transform\": {\"scale\": 40}},"
+    "   {\"type\": \"quad\", \"bsdf\": \"pass\", \"emission\": [3, 2, 1],"
+    "    \"transform\": {\"position\": [0.3, 1.0, -0.2], \"rotation\": [0, 0, 180], \"scale\": 0.4}},"
+    "   {\"type\": \"spot\", \"position\": [-0.4, 0.8, 0.3], \"look_at\": [-0.2, 0, 0], \"emission\": [1, 2, 3],"
+    "    \"angle\": 40, \"falloff\": 10}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [6, 6], \"fov\": 60,"
+    "   \"transform\": {\"position\": [0.2, 2.0, 0.1], \"look_at\": [0, 0, 0], \"up\": [0, 0, -1]}},"
+    " \"integrator\": %s,"
+    " \"renderer\": {\"spp\": %d},"
+    " \"transient\": {\"t_min\": 2, \"t_max\": 20, \"bins\": 36}}";
+
+static void test_lights(int quick)
+{
+    char json[4096];
+    int runs = 16; /* 6 runs: a standard error from 5 degrees of freedom, too heavy-tailed for 5 sigma */
+    snprintf(json, sizeof json, lights_fmt,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": 8,"
+             " \"photons_per_iteration\": 1000, \"spp_per_iteration\": 16}",
+             1);
+    ptpb_scene *sb = phys_load(json, NULL, 0);
+    snprintf(json, sizeof json, lights_fmt, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 1}", 128);
+    ptpb_scene *sp = phys_load(json, NULL, 0);
+    struct phys_stats a, b;
+    double t0 = render_now_seconds();
+    phys_render_stats(sb, runs, 500, &a);
+    double t1 = render_now_seconds();
+    phys_render_stats(sp, runs, 600, &b);
+    double t2 = render_now_seconds();
+    char what[200];
+    snprintf(what, sizeof what, "plane, area and spot lights, 1 bounce, NEE without MIS vs the path tracer (%.1f s and %.1f s)",
+             t1 - t0, t2 - t1);
+    compare_parts(what, &a, &b, 0.0);
     phys_stats_free(&a);
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
@@ -253,6 +304,8 @@ int main(int argc, char **argv)
         test_furnace("photon_beams", quick);
         test_furnace("photon_points", quick);
     }
+    if (!only || strcmp(only, "lights") == 0)
+        test_lights(quick);
     if (!only || strcmp(only, "parts") == 0)
         test_parts(quick);
     return check_summary("test_photon_nee");
