@@ -10,15 +10,16 @@
  *   max_bounces 3: every pixel sees rho/pi I/r^2 (1 + rho + rho^2) (direct by NEE, the
  *   rest by surface photons; a ball query on a sphere is unbiased for a uniform density),
  *   within 5 standard errors over independent runs, for all three photon methods;
- * - the sum of the parts: a diffuse plane in fog under a point light, max_bounces 2:
- *   NEE (through the fog's transmittance) + beams + surface photons against the path
- *   tracer, per pixel and per time bin, within 5 standard errors of the difference plus
- *   1% of each value (the kernels' bias; the beams' single-scattering cases measure
- *   0.01-0.7% at these radii).
  * - lights: the plane under an area light and a spot light, one bounce: the photon method
  *   (NEE without MIS) against the path tracer (NEE with MIS, and BSDF-sampled hits of the
  *   area light) within 5 standard errors, per pixel and per time bin;
- * PTPB_QUICK=1: fewer light paths or runs; the same tolerances. An argument runs only the
+ * - the sum of the parts: a diffuse plane through a ball of fog under a point light,
+ *   max_bounces 2: NEE (through the fog's transmittance) + beams + surface photons
+ *   against the path tracer, per pixel and per time bin, within 5 standard errors of the
+ *   difference plus 1% of each value (the kernels' bias; the beams' single-scattering
+ *   cases measure 0.01-0.7% at these radii).
+ * PTPB_QUICK=1: fewer light paths or path-tracer samples; the same tolerances. An
+ * argument runs only the
  * case of that name (plane, furnace, lights, parts). */
 #include <math.h>
 #include <stdio.h>
@@ -125,14 +126,14 @@ static const char *furnace_fmt =
     " \"integrator\": {\"type\": \"%s\", \"max_bounces\": 3, \"iterations\": 8,"
     "   \"photons_per_iteration\": 20000, \"spp_per_iteration\": 4, \"surface_radius\": 0.05}}";
 
-static void test_furnace(const char *method, int quick)
+static void test_furnace(const char *method)
 {
     char json[4096];
     snprintf(json, sizeof json, furnace_fmt, method);
     ptpb_scene *s = phys_load(json, NULL, 0);
     CHECK_NEAR(s->shapes[0].radius, 1.0, 1e-12);
     struct phys_stats st;
-    int runs = quick ? 6 : 8;
+    int runs = 8; /* fewer: standard errors from too few degrees of freedom */
     double t0 = render_now_seconds();
     phys_render_stats(s, runs, 11, &st);
     double t1 = render_now_seconds();
@@ -266,7 +267,7 @@ static const char *lights_fmt =
     " \"renderer\": {\"spp\": %d},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 20, \"bins\": 36}}";
 
-static void test_lights(int quick)
+static void test_lights(void)
 {
     char json[4096];
     int runs = 16; /* 6 runs: a standard error from 5 degrees of freedom, too heavy-tailed for 5 sigma */
@@ -300,12 +301,12 @@ int main(int argc, char **argv)
     if (!only || strcmp(only, "plane") == 0)
         test_plane(quick);
     if (!only || strcmp(only, "furnace") == 0) {
-        test_furnace("progressive_photon_beams", quick);
-        test_furnace("photon_beams", quick);
-        test_furnace("photon_points", quick);
+        test_furnace("progressive_photon_beams");
+        test_furnace("photon_beams");
+        test_furnace("photon_points");
     }
     if (!only || strcmp(only, "lights") == 0)
-        test_lights(quick);
+        test_lights();
     if (!only || strcmp(only, "parts") == 0)
         test_parts(quick);
     return check_summary("test_photon_nee");
