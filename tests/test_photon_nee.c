@@ -19,8 +19,7 @@
  *   difference plus 1% of each value (the kernels' bias; the beams' single-scattering
  *   cases measure 0.01-0.7% at these radii).
  * PTPB_QUICK=1: fewer light paths or path-tracer samples; the same tolerances. An
- * argument runs only the
- * case of that name (plane, furnace, lights, parts). */
+ * argument runs only the case of that name (plane, furnace, lights, parts). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
