@@ -237,8 +237,9 @@ static void test_parts(int quick)
     phys_render_stats(sp, runs, 200, &b);
     double t2 = render_now_seconds();
     char what[200];
-    snprintf(what, sizeof what, "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons (%.1f s and %.1f s)",
-             t1 - t0, t2 - t1);
+    snprintf(what, sizeof what,
+             "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons (%.1f s and %.1f s)", t1 - t0,
+             t2 - t1);
     compare_parts(what, &a, &b, 0.01);
     phys_stats_free(&a);
     phys_stats_free(&b);
@@ -284,8 +285,9 @@ static void test_lights(void)
     phys_render_stats(sp, runs, 600, &b);
     double t2 = render_now_seconds();
     char what[200];
-    snprintf(what, sizeof what, "plane, area and spot lights, 1 bounce, NEE without MIS vs the path tracer (%.1f s and %.1f s)",
-             t1 - t0, t2 - t1);
+    snprintf(what, sizeof what,
+             "plane, area and spot lights, 1 bounce, NEE without MIS vs the path tracer (%.1f s and %.1f s)", t1 - t0,
+             t2 - t1);
     compare_parts(what, &a, &b, 0.0);
     phys_stats_free(&a);
     phys_stats_free(&b);

@@ -5,11 +5,11 @@
  * rays through null boundaries with the media's transmittance, time = camera opl + the
  * shadow ray's opl) and the rest from the surface kernel, which gathers the surface
  * photons within R_s (the photon tracer leaves none for light straight from a light, so
- * nothing is counted twice); area lights seen through the chain are added. MIS: none is
- * needed. The path ends at the diffuse vertex (no BSDF-sampled direction that could hit
- * the light NEE sampled), and an emitter hit before it lies behind delta or null vertices
- * only, which a shadow ray from a diffuse vertex cannot reach; so each technique is
- * alone on its paths, weight 1. Along every medium
+ * nothing is counted twice); area lights seen through the chain are added. No MIS: the
+ * path ends at the diffuse vertex and never samples a BSDF direction there, so NEE is the
+ * only technique for direct light at it (weight 1), and an area light hit on the way
+ * ends a different path (camera -> specular or null chain -> light), which NEE never
+ * forms (weight 1, as in the path tracer after a specular vertex). Along every medium
  * segment [0, s_surface) the medium kernel gathers the beams of the same medium within R
  * (the beam BVH query of the kernel's kind). max_bounces counts events as the path tracer
  * does: beams after k events are used by camera paths with s specular events when
@@ -46,16 +46,13 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
     camera_path_deposit(c, opl, v, light);
 }
 
-/* Direct light at the diffuse vertex h that ends the camera path (ray direction w, in
- * region reg, throughput beta, optical path opl from the camera): one NEE sample (nee.c,
- * the path tracer's), a pulse at its exact time, camera opl + the shadow ray's opl
- * (unwarp: the shadow ray's only). No MIS: the path never samples a BSDF direction here. */
-static void nee_direct(const struct cam *c, const struct hit *h, vec3 w, struct region reg, rgb beta, double opl)
+/* Direct light at the diffuse vertex x that ends the camera path, opl metres from the
+ * camera: one NEE sample (nee.c, the path tracer's), a pulse at its exact time, camera
+ * opl + the shadow ray's opl (unwarp: the shadow ray's only). */
+static void nee_direct(const struct cam *c, const struct nee_vertex *x, double opl)
 {
-    const struct bsdf *b = &c->s->bsdfs[c->s->shapes[h->shape].bsdf];
-    struct nee_vertex x = {h->p, h->n, v3_neg(w), b, reg, beta, 0};
     struct nee_contrib nc;
-    if (nee_surface(c->s, &x, c->r, &nc))
+    if (nee_surface(c->s, x, c->r, &nc))
         camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
 }
 
@@ -95,8 +92,10 @@ static void trace_camera(const struct cam *c, double u, double v)
          * the surface photon estimate */
         const struct bsdf *b = &s->bsdfs[sh->bsdf];
         if (!bsdf_is_delta(b)) {
-            if (c->nee && events + 1 <= c->max_bounces)
-                nee_direct(c, &h, w, reg, beta, opl);
+            if (c->nee && events + 1 <= c->max_bounces) {
+                struct nee_vertex x = {h.p, h.n, v3_neg(w), b, reg, beta, 0}; /* no MIS */
+                nee_direct(c, &x, opl);
+            }
             if (c->grid && events + 1 <= c->max_bounces) {
                 struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
                 photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);

@@ -4,7 +4,8 @@
  * medium kernel (kernels/kernel.h) gathers the iteration's beams, and at the diffuse end
  * vertex next-event estimation (nee.h) adds direct light and the surface kernel gathers
  * its surface photons (light after at least one specular or medium event); the kernels
- * deposit through camera_path_deposit_kernel, NEE as a pulse at its exact time. Depends on the kernel interface only, never on a kernel. */
+ * deposit through camera_path_deposit_kernel, NEE as a pulse at its exact time. Depends
+ * on the kernel interface only, never on a kernel. */
 #ifndef PTPB_INTEGRATORS_CAMERA_PATH_H
 #define PTPB_INTEGRATORS_CAMERA_PATH_H
 
