@@ -1,7 +1,15 @@
 /* camera_path.c - the photon methods' camera paths (camera_path.h), from the camera
  * through specular chains (mirror, dielectric: weights with radiance_scale; null
- * boundaries) to the first diffuse surface, where the surface kernel gathers the surface
- * photons within R_s; area lights seen through the chain are added. Along every medium
+ * boundaries) to the first diffuse surface, where direct light comes from next-event
+ * estimation (nee.c, shared with the path tracer: point, spot and area lights, shadow
+ * rays through null boundaries with the media's transmittance, time = camera opl + the
+ * shadow ray's opl) and the rest from the surface kernel, which gathers the surface
+ * photons within R_s (the photon tracer leaves none for light straight from a light, so
+ * nothing is counted twice); area lights seen through the chain are added. No MIS: the
+ * path ends at the diffuse vertex and never samples a BSDF direction there, so NEE is the
+ * only technique for direct light at it (weight 1), and an area light hit on the way
+ * ends a different path (camera -> specular or null chain -> light), which NEE never
+ * forms (weight 1, as in the path tracer after a specular vertex). Along every medium
  * segment [0, s_surface) the medium kernel gathers the beams of the same medium within R
  * (the beam BVH query of the kernel's kind). max_bounces counts events as the path tracer
  * does: beams after k events are used by camera paths with s specular events when
@@ -13,6 +21,7 @@
 #include "integrators/camera_path.h"
 #include "integrators/integrator.h"
 #include "integrators/kernels/kernel.h"
+#include "integrators/nee.h"
 #include "integrators/transport.h"
 #include "photons/beam_bvh.h"
 #include "photons/surface_photons.h"
@@ -50,6 +59,16 @@ static double free_flight(const struct medium *m, rng *r)
     double u = rng_uniform(r), x = rng_uniform(r);
     double sigma = rgb_channel(m->sigma_t, u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2));
     return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
+}
+
+/* Direct light at the diffuse vertex x that ends the camera path, opl metres from the
+ * camera: one NEE sample (nee.c, the path tracer's), a pulse at its exact time, camera
+ * opl + the shadow ray's opl (unwarp: the shadow ray's only). */
+static void nee_direct(const struct cam *c, const struct nee_vertex *x, double opl)
+{
+    struct nee_contrib nc;
+    if (nee_surface(c->s, x, c->r, &nc))
+        camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
 }
 
 static void trace_camera(const struct cam *c, double u, double v)
@@ -98,9 +117,14 @@ static void trace_camera(const struct cam *c, double u, double v)
             rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
             camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
         }
-        /* the path ends at the first diffuse surface, with the surface photon estimate */
+        /* the path ends at the first diffuse surface: direct light by NEE, the rest by
+         * the surface photon estimate */
         const struct bsdf *b = &s->bsdfs[sh->bsdf];
         if (!bsdf_is_delta(b)) {
+            if (c->nee && events + 1 <= c->max_bounces) {
+                struct nee_vertex x = {h.p, h.n, v3_neg(w), b, reg, beta, 0}; /* no MIS */
+                nee_direct(c, &x, opl);
+            }
             if (c->grid && events + 1 <= c->max_bounces) {
                 struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
                 photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
