@@ -21,11 +21,18 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     const struct beam *b = h->b;
     /* light travels along the beam and leaves towards the camera */
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
-    rgb tr_b = medium_transmittance(m, h->s_b);
-    double p_reach = beam_reach(b, tr_b, c->long_beams);
-    if (!(p_reach > 0))
-        return;
-    tr_b = rgb_scale(tr_b, 1.0 / p_reach);
+    rgb tr_b;
+    if (!c->long_beams && m->sigma_t.r == m->sigma_t.g && m->sigma_t.g == m->sigma_t.b && b->dpdf.r == b->dpdf.g &&
+        b->dpdf.g == b->dpdf.b && b->dpdf.r > 0) {
+        /* grey medium, short beam: Tr_b / beam_reach = 1 / dpdf exactly, no exp needed */
+        tr_b = rgb_gray(1.0 / b->dpdf.r);
+    } else {
+        tr_b = medium_transmittance(m, h->s_b);
+        double p_reach = beam_reach(b, tr_b, c->long_beams);
+        if (!(p_reach > 0))
+            return;
+        tr_b = rgb_scale(tr_b, 1.0 / p_reach);
+    }
     rgb tr_r = camera_path_segment_tr(g, h->s_r);
     double k1 = 0.5 / c->R;
     rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
