@@ -22,7 +22,7 @@
 #include "integrators/integrator.h"
 #include "integrators/kernels/kernel.h"
 #include "integrators/nee.h"
-#include "integrators/transport.h"
+#include "scene/transport.h"
 #include "photons/beam_bvh.h"
 #include "photons/surface_photons.h"
 #include "scene/scene.h"

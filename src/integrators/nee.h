@@ -14,7 +14,7 @@
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "core/vec.h"
-#include "integrators/transport.h"
+#include "scene/transport.h"
 
 struct ptpb_scene;
 struct bsdf;

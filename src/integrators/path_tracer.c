@@ -38,7 +38,7 @@
 #include "film/temporal.h"
 #include "integrators/integrator.h"
 #include "integrators/nee.h"
-#include "integrators/transport.h"
+#include "scene/transport.h"
 #include "media/spectral.h"
 #include "photons/progressive.h"
 #include "scene/scene.h"

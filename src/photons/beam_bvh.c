@@ -1,12 +1,15 @@
-/* beam_bvh.c - binned-SAH BVH over diced photon beams (see beam_bvh.h).
+/* beam_bvh.c - a BVH over diced photon beams (see beam_bvh.h).
  *
- * Build: pieces in beam order, then a top-down binned SAH split (16 bins on the piece
- * centroids along their widest axis) with leaves of at most LEAF_MAX pieces; below depth
- * MEDIAN_DEPTH, or where the centroids coincide, the range is split in half by count,
- * which bounds the depth by MEDIAN_DEPTH + log2(n) < STACK. Subtrees of more than 8192
- * pieces are built as OpenMP tasks; a subtree of c pieces owns 2c - 1 node slots, so the
- * layout (and the order in which queries visit beams) depends only on the beams, never
- * on the thread count.
+ * Build: pieces in beam order, sorted by the 30-bit Morton code of their box centres
+ * (stable radix sort); a range splits where the highest bit in which its first and last
+ * codes differ turns to 1, with leaves of at most LEAF_MAX pieces; below depth
+ * MEDIAN_DEPTH, or where the codes coincide, the range is split in half by count, which
+ * bounds the depth by MEDIAN_DEPTH + log2(n) < STACK. Node boxes are made bottom-up.
+ * (A binned SAH was used before: 2-3x the build time, no faster queries at these sizes,
+ * and the build dominated scenes with many short beams and a small R.) Subtrees of more
+ * than 8192 pieces are built as OpenMP tasks; a subtree of c pieces owns 2c - 1 node
+ * slots, so the layout (and the order in which queries visit beams) depends only on the
+ * beams, never on the thread count.
  * The binary tree is then collapsed (serially, so again independent of the thread count)
  * into 4-wide nodes of float boxes (each rounded outwards and grown by the margin) whose
  * leaves are packets of up to 4 pieces in SIMD layout: a subtree of at most 4 pieces
@@ -32,7 +35,6 @@
 #include "core/buffer.h"
 #include "core/status.h"
 
-#define BINS 16
 #define LEAF_MAX 4
 #define MEDIAN_DEPTH 40
 #define STACK 128
@@ -54,14 +56,16 @@ void beam_bvh_init(struct beam_bvh *t)
     t->beams = NULL;
     t->remap = NULL;
     t->n_beams = t->cap_beams = t->cap_remap = 0;
+    t->codes = t->order = NULL;
+    t->scratch = NULL;
+    t->cap_codes = t->cap_order = t->cap_scratch = 0;
     t->radius = 0;
     t->nodes = NULL;
     t->pieces = NULL;
     t->boxes = NULL;
-    t->centroids = NULL;
     t->wide = NULL;
     t->packets = NULL;
-    t->n_nodes = t->cap_nodes = t->n_pieces = t->cap_pieces = t->cap_boxes = t->cap_centroids = 0;
+    t->n_nodes = t->cap_nodes = t->n_pieces = t->cap_pieces = t->cap_boxes = 0;
     t->n_wide = t->cap_wide = t->n_packets = t->cap_packets = 0;
     t->margin = 0;
 }
@@ -71,11 +75,13 @@ void beam_bvh_fini(struct beam_bvh *t)
     free(t->nodes);
     free(t->pieces);
     free(t->boxes);
-    free(t->centroids);
     free(t->wide);
     free(t->packets);
     free(t->beams);
     free(t->remap);
+    free(t->codes);
+    free(t->order);
+    free(t->scratch);
     beam_bvh_init(t);
 }
 
@@ -101,9 +107,10 @@ struct beam_bvh_packet {
 size_t beam_bvh_bytes(const struct beam_bvh *t)
 {
     return t->cap_nodes * sizeof *t->nodes + t->cap_pieces * sizeof *t->pieces + t->cap_boxes * sizeof *t->boxes +
-           t->cap_centroids * sizeof *t->centroids + t->cap_wide * sizeof *t->wide +
+           t->cap_wide * sizeof *t->wide +
            t->cap_packets * sizeof *t->packets + t->cap_beams * sizeof *t->beams +
-           t->cap_remap * sizeof(int);
+           t->cap_remap * sizeof(int) + (t->cap_codes + t->cap_order) * sizeof(uint32_t) +
+           t->cap_scratch * sizeof(bbox);
 }
 
 
@@ -135,80 +142,82 @@ static inline double box_area(bbox b)
     return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
 }
 
-static inline double axis_of(vec3 v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
-
-static void swap_pieces(struct beam_bvh *t, size_t i, size_t j)
+/* Morton order (the build's split rule): pieces sorted by the 30-bit Morton code of
+ * their box centres; a range splits where the highest bit in which its first and last
+ * codes differ turns to 1 (0: all codes equal, split by count). */
+static size_t morton_split(const struct beam_bvh *t, size_t lo, size_t hi)
 {
-    struct beam_piece p = t->pieces[i];
-    t->pieces[i] = t->pieces[j];
-    t->pieces[j] = p;
-    bbox b = t->boxes[i];
-    t->boxes[i] = t->boxes[j];
-    t->boxes[j] = b;
-    vec3 c = t->centroids[i];
-    t->centroids[i] = t->centroids[j];
-    t->centroids[j] = c;
+    uint32_t a = t->codes[lo], x = a ^ t->codes[hi - 1];
+    if (!x)
+        return 0;
+    uint32_t bit = 1u << (31 - __builtin_clz(x));
+    size_t l = lo, h = hi - 1; /* codes[l] has the bit clear, codes[h] set */
+    while (h - l > 1) {
+        size_t m = l + (h - l) / 2;
+        if (t->codes[m] & bit)
+            h = m;
+        else
+            l = m;
+    }
+    return h;
 }
 
-static inline int bin_of(double x, double c0, double scale)
+static inline uint32_t spread10(uint32_t v)
 {
-    int k = (int)((x - c0) * scale);
-    return k < 0 ? 0 : (k >= BINS ? BINS - 1 : k);
+    v &= 1023u;
+    v = (v | (v << 16)) & 0x030000FFu;
+    v = (v | (v << 8)) & 0x0300F00Fu;
+    v = (v | (v << 4)) & 0x030C30C3u;
+    v = (v | (v << 2)) & 0x09249249u;
+    return v;
 }
 
-/* Binned SAH over [lo, hi) along the widest axis of the centroid bounds: the split
- * position (lo < mid < hi), or 0 if no split beats a leaf or the centroids coincide. */
-static size_t sah_split(struct beam_bvh *t, size_t lo, size_t hi, bbox node_box)
+/* Sort the pieces (and their boxes) by the Morton code of their centres: a stable LSD
+ * radix sort, so the order depends on the beams only. */
+static ptpb_status morton_sort(struct beam_bvh *t, size_t np)
 {
-    bbox cb = {t->centroids[lo], t->centroids[lo]};
-    for (size_t i = lo + 1; i < hi; i++)
-        cb = box_grow(cb, t->centroids[i]);
+    if (!buffer_reserve((void **)&t->codes, &t->cap_codes, 2 * np, sizeof *t->codes, 0) ||
+        !buffer_reserve((void **)&t->order, &t->cap_order, 2 * np, sizeof *t->order, 0) ||
+        !buffer_reserve((void **)&t->scratch, &t->cap_scratch, np, sizeof(bbox), 0))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", np);
+    bbox cb = bbox_empty();
+    for (size_t i = 0; i < np; i++)
+        cb = box_grow(cb, box_center(&t->boxes[i]));
     vec3 e = v3_sub(cb.hi, cb.lo);
-    int a = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
-    double c0 = axis_of(cb.lo, a), ext = axis_of(e, a);
-    if (!(ext > 0))
-        return 0;
-    double scale = BINS / ext;
-    bbox bb[BINS];
-    size_t cnt[BINS] = {0};
-    for (int k = 0; k < BINS; k++)
-        bb[k] = bbox_empty();
-    for (size_t i = lo; i < hi; i++) {
-        int k = bin_of(axis_of(t->centroids[i], a), c0, scale);
-        cnt[k]++;
-        bb[k] = box_union(bb[k], t->boxes[i]);
+    double sx = e.x > 0 ? 1023.0 / e.x : 0, sy = e.y > 0 ? 1023.0 / e.y : 0, sz = e.z > 0 ? 1023.0 / e.z : 0;
+    uint32_t *key = t->codes, *key2 = t->codes + np;
+    uint32_t *idx = t->order, *idx2 = t->order + np;
+    for (size_t i = 0; i < np; i++) {
+        vec3 c = box_center(&t->boxes[i]);
+        key[i] = spread10((uint32_t)((c.x - cb.lo.x) * sx)) << 2 | spread10((uint32_t)((c.y - cb.lo.y) * sy)) << 1 |
+                 spread10((uint32_t)((c.z - cb.lo.z) * sz));
+        idx[i] = (uint32_t)i;
     }
-    double right_area[BINS], best = INFINITY;
-    size_t right_cnt[BINS];
-    int best_bin = -1;
-    bbox acc = bbox_empty();
-    size_t n = 0;
-    for (int k = BINS - 1; k > 0; k--) {
-        acc = box_union(acc, bb[k]);
-        n += cnt[k];
-        right_area[k] = box_area(acc);
-        right_cnt[k] = n;
-    }
-    acc = bbox_empty();
-    n = 0;
-    for (int k = 0; k < BINS - 1; k++) {
-        acc = box_union(acc, bb[k]);
-        n += cnt[k];
-        if (!n || !right_cnt[k + 1])
-            continue;
-        double cost = box_area(acc) * n + right_area[k + 1] * right_cnt[k + 1];
-        if (cost < best) {
-            best = cost;
-            best_bin = k;
+    for (int pass = 0; pass < 4; pass++) {
+        int shift = 8 * pass;
+        size_t count[257] = {0};
+        for (size_t i = 0; i < np; i++)
+            count[((key[i] >> shift) & 255u) + 1]++;
+        for (int b = 0; b < 256; b++)
+            count[b + 1] += count[b];
+        for (size_t i = 0; i < np; i++) {
+            size_t d = count[(key[i] >> shift) & 255u]++;
+            key2[d] = key[i];
+            idx2[d] = idx[i];
         }
+        uint32_t *tk = key, *ti = idx;
+        key = key2, idx = idx2, key2 = tk, idx2 = ti;
     }
-    if (best_bin < 0 || (hi - lo <= 2 * LEAF_MAX && best >= box_area(node_box) * (hi - lo)))
-        return 0;
-    size_t mid = lo;
-    for (size_t i = lo; i < hi; i++)
-        if (bin_of(axis_of(t->centroids[i], a), c0, scale) <= best_bin)
-            swap_pieces(t, i, mid++);
-    return mid > lo && mid < hi ? mid : 0;
+    /* four passes: the sorted keys and indices are back in the first halves */
+    bbox *bx = t->scratch;
+    for (size_t i = 0; i < np; i++)
+        bx[i] = t->boxes[idx[i]];
+    memcpy(t->boxes, bx, np * sizeof *bx);
+    struct beam_piece *pc = t->scratch;
+    for (size_t i = 0; i < np; i++)
+        pc[i] = t->pieces[idx[i]];
+    memcpy(t->pieces, pc, np * sizeof *pc);
+    return PTPB_OK;
 }
 
 /* Build the subtree of pieces [lo, hi) at node index `node`. A subtree of c pieces owns
@@ -217,19 +226,19 @@ static size_t sah_split(struct beam_bvh *t, size_t lo, size_t hi, bbox node_box)
 static void build_node(struct beam_bvh *t, size_t node, size_t lo, size_t hi, int depth)
 {
     struct beam_bvh_node *nd = &t->nodes[node];
-    bbox b = t->boxes[lo];
-    for (size_t i = lo + 1; i < hi; i++)
-        b = box_union(b, t->boxes[i]);
-    nd->box = b;
     nd->lo = (int)lo;
     nd->n = (int)(hi - lo);
     size_t count = hi - lo, mid = 0;
     if (count > LEAF_MAX) {
-        mid = depth < MEDIAN_DEPTH ? sah_split(t, lo, hi, b) : 0;
+        mid = depth < MEDIAN_DEPTH ? morton_split(t, lo, hi) : 0;
         if (!mid && (count > 2 * LEAF_MAX || depth >= MEDIAN_DEPTH))
             mid = lo + count / 2;
     }
     if (!mid || depth + 1 >= STACK - 1) {
+        bbox b = t->boxes[lo];
+        for (size_t i = lo + 1; i < hi; i++)
+            b = box_union(b, t->boxes[i]);
+        nd->box = b;
         nd->first = (int)lo;
         nd->count = (int)count;
         nd->right = -1;
@@ -243,13 +252,15 @@ static void build_node(struct beam_bvh *t, size_t node, size_t lo, size_t hi, in
     build_node(t, left, lo, mid, depth + 1);
     build_node(t, right, mid, hi, depth + 1);
 #pragma omp taskwait
+    /* bottom-up: the children's boxes are done */
+    nd->box = box_union(t->nodes[left].box, t->nodes[right].box);
 }
 
 /* ------------------------------------------------------- the 4-wide query tree */
 
 /* float bounds that contain the double ones, grown by the margin */
-static inline float down(double x, float m) { return nextafterf((float)x, -FLT_MAX) - m; }
-static inline float up(double x, float m) { return nextafterf((float)x, FLT_MAX) + m; }
+static inline float down(double x, float m) { return (float)x - (float)(fabs(x) * 0x1p-22) - m; }
+static inline float up(double x, float m) { return (float)x + (float)(fabs(x) * 0x1p-22) + m; }
 
 static void fill_packet(struct beam_bvh *t, struct beam_bvh_packet *pk, int lo, int n)
 {
@@ -465,7 +476,6 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
     }
     if (!buffer_reserve((void **)&t->pieces, &t->cap_pieces, np, sizeof *t->pieces, 0) ||
         !buffer_reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes, 0) ||
-        !buffer_reserve((void **)&t->centroids, &t->cap_centroids, np, sizeof *t->centroids, 0) ||
         !buffer_reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     size_t k = 0;
@@ -482,7 +492,6 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
             double t0 = a + (e - a) * j / m, t1 = j + 1 == m ? e : a + (e - a) * (j + 1) / m;
             t->pieces[k] = (struct beam_piece){(int)i, (short)j, (short)m, t0, t1};
             t->boxes[k] = piece_box(b, t0, t1, radius);
-            t->centroids[k] = box_center(&t->boxes[k]);
             const bbox *x = &t->boxes[k];
             scale = mx(scale, mx(mx(fabs(x->lo.x), fabs(x->hi.x)), mx(mx(fabs(x->lo.y), fabs(x->hi.y)),
                                                                  mx(fabs(x->lo.z), fabs(x->hi.z)))));
@@ -495,10 +504,13 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
     t->margin = (float)(1e-6 * (scale + radius) + 1e-7);
     if (!np)
         return PTPB_OK;
+    ptpb_status st = morton_sort(t, np);
+    if (st != PTPB_OK)
+        return st;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1)
 #pragma omp single
     build_node(t, 0, 0, np, 0);
-    ptpb_status st = build_wide(t);
+    st = build_wide(t);
     return st != PTPB_OK ? st : sort_beams(t, n);
 }
 

@@ -4,7 +4,7 @@
  * Each beam is diced into up to BVH_MAX_PIECES pieces of about 8 R so that the
  * axis-aligned boxes (each piece's segment inflated by R) stay tight for oblique beams.
  * Only the part of a beam that can still be seen is diced (beam_bvh_build's span
- * callback: e.g. the times that can reach the film's window). The tree is a binned-SAH
+ * callback: e.g. the times that can reach the film's window). The tree is a Morton-order
  * binary BVH, collapsed into a 4-wide tree of single-precision boxes whose leaves hold
  * packets of 4 pieces in SIMD layout; it is rebuilt each iteration into arrays that are
  * reused, not freed. A query walks the wide tree with a fixed stack (no allocation),
@@ -18,6 +18,7 @@
 #define PTPB_PHOTONS_BEAM_BVH_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "core/vec.h"
 #include "photons/beam.h"
@@ -60,14 +61,16 @@ struct beam_bvh {
     size_t n_beams, cap_beams;
     int *remap;                /* build scratch: src index -> beams index */
     size_t cap_remap;
+    uint32_t *codes, *order;   /* build scratch: Morton codes of the pieces, sort order */
+    void *scratch;
+    size_t cap_codes, cap_order, cap_scratch;
     double radius;             /* R the boxes are inflated by */
     struct beam_bvh_node *nodes;
     size_t n_nodes, cap_nodes;
     struct beam_piece *pieces;
     size_t n_pieces, cap_pieces;
     bbox *boxes;               /* build scratch, per piece */
-    vec3 *centroids;
-    size_t cap_boxes, cap_centroids;
+    size_t cap_boxes;
     struct beam_bvh_wide *wide; /* the query tree: node 0 is the root */
     size_t n_wide, cap_wide;
     struct beam_bvh_packet *packets;

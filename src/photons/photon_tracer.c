@@ -36,7 +36,7 @@
 #include "core/sampling.h"
 #include "core/status.h"
 #include "core/units.h"
-#include "integrators/transport.h"
+#include "scene/transport.h"
 #include "lights/light.h"
 #include "media/spectral.h"
 #include "scene/scene.h"

@@ -1,9 +1,10 @@
-/* transport.h - light-transport pieces shared by the integrators: the region a ray
+/* transport.h - light-transport pieces shared by the integrators and the photon tracer
+ * (scene level, so photons/ need not reach up into integrators/): the region a ray
  * travels through (medium + index of refraction for time of flight), crossing surfaces,
  * ray offsets, and shadow rays that pass null boundaries while accumulating
  * transmittance and optical path length. */
-#ifndef PTPB_INTEGRATORS_TRANSPORT_H
-#define PTPB_INTEGRATORS_TRANSPORT_H
+#ifndef PTPB_SCENE_TRANSPORT_H
+#define PTPB_SCENE_TRANSPORT_H
 
 #include "core/rng.h"
 #include "core/spectrum.h"

@@ -1,5 +1,5 @@
 /* transport.c - regions, surface crossings and shadow rays (see transport.h). */
-#include "integrators/transport.h"
+#include "scene/transport.h"
 
 #include <math.h>
 
