@@ -298,11 +298,13 @@ static int emit_packets(struct beam_bvh *t, int i, int *count)
 
 static inline int is_leaf(const struct beam_bvh *t, int i) { return t->nodes[i].count > 0 || t->nodes[i].n <= 4; }
 
-/* Wide node w from binary node i (interior): gather up to 4 children by opening the
- * largest-area interior child, then recurse. Node slots are taken in depth-first order. */
-static void collapse(struct beam_bvh *t, size_t w, int i)
+/* The children of the wide node made from binary node i (interior): start with i's two
+ * and open the largest-area interior child until there are 4. Returns their count. */
+static int gather(const struct beam_bvh *t, int i, int kids[4])
 {
-    int kids[4] = {t->nodes[i].first, t->nodes[i].right, -1, -1}, n = 2;
+    int n = 2;
+    kids[0] = t->nodes[i].first;
+    kids[1] = t->nodes[i].right;
     while (n < 4) {
         int best = -1;
         double area = -1;
@@ -317,32 +319,50 @@ static void collapse(struct beam_bvh *t, size_t w, int i)
         kids[best] = t->nodes[open].first;
         kids[n++] = t->nodes[open].right;
     }
-    struct beam_bvh_wide *nd = &t->wide[w];
+    return n;
+}
+
+/* An empty wide node with n children. */
+static void wide_clear(struct beam_bvh_wide *nd, int n)
+{
     memset(nd, 0, sizeof *nd);
     nd->n = n;
-    float m = t->margin;
     for (int k = 0; k < 4; k++)
         for (int a = 0; a < 3; a++) {
             nd->lo[a][k] = FLT_MAX;
             nd->hi[a][k] = -FLT_MAX;
         }
+}
+
+/* Child k of wide node nd: binary node i's box; a leaf becomes its packets. */
+static void wide_child(struct beam_bvh *t, struct beam_bvh_wide *nd, int k, int i)
+{
+    const bbox *b = &t->nodes[i].box;
+    float m = t->margin;
+    nd->lo[0][k] = down(b->lo.x, m);
+    nd->lo[1][k] = down(b->lo.y, m);
+    nd->lo[2][k] = down(b->lo.z, m);
+    nd->hi[0][k] = up(b->hi.x, m);
+    nd->hi[1][k] = up(b->hi.y, m);
+    nd->hi[2][k] = up(b->hi.z, m);
+    if (is_leaf(t, i)) {
+        int c, first = emit_packets(t, i, &c);
+        nd->child[k] = -first - 1;
+        nd->count[k] = c;
+    }
+}
+
+/* Wide node w from binary node i (interior), then its interior children, depth first. */
+static void collapse(struct beam_bvh *t, size_t w, int i)
+{
+    int kids[4], n = gather(t, i, kids);
+    wide_clear(&t->wide[w], n);
     for (int k = 0; k < n; k++) {
-        const bbox *b = &t->nodes[kids[k]].box;
-        nd->lo[0][k] = down(b->lo.x, m);
-        nd->lo[1][k] = down(b->lo.y, m);
-        nd->lo[2][k] = down(b->lo.z, m);
-        nd->hi[0][k] = up(b->hi.x, m);
-        nd->hi[1][k] = up(b->hi.y, m);
-        nd->hi[2][k] = up(b->hi.z, m);
-        if (is_leaf(t, kids[k])) {
-            int c, first = emit_packets(t, kids[k], &c);
-            nd->child[k] = -first - 1;
-            nd->count[k] = c;
-        } else {
+        wide_child(t, &t->wide[w], k, kids[k]);
+        if (!is_leaf(t, kids[k])) {
             size_t cw = t->n_wide++;
             t->wide[w].child[k] = (int32_t)cw;
             collapse(t, cw, kids[k]);
-            nd = &t->wide[w];
         }
     }
 }
@@ -350,21 +370,7 @@ static void collapse(struct beam_bvh *t, size_t w, int i)
 /* The wide nodes and packets that collapse() makes of binary node i (interior). */
 static void count_wide(const struct beam_bvh *t, int i, size_t *wide, size_t *packets)
 {
-    int kids[4] = {t->nodes[i].first, t->nodes[i].right, -1, -1}, n = 2;
-    while (n < 4) {
-        int best = -1;
-        double area = -1;
-        for (int k = 0; k < n; k++)
-            if (!is_leaf(t, kids[k]) && box_area(t->nodes[kids[k]].box) > area) {
-                area = box_area(t->nodes[kids[k]].box);
-                best = k;
-            }
-        if (best < 0)
-            break;
-        int open = kids[best];
-        kids[best] = t->nodes[open].first;
-        kids[n++] = t->nodes[open].right;
-    }
+    int kids[4], n = gather(t, i, kids);
     ++*wide;
     for (int k = 0; k < n; k++) {
         if (is_leaf(t, kids[k]))
@@ -389,25 +395,8 @@ static ptpb_status build_wide(struct beam_bvh *t)
     t->n_packets = 0;
     if (is_leaf(t, 0)) {
         /* a root that is a leaf: one wide node with it as the only child */
-        struct beam_bvh_wide *nd = &t->wide[0];
-        memset(nd, 0, sizeof *nd);
-        for (int k = 0; k < 4; k++)
-            for (int a = 0; a < 3; a++) {
-                nd->lo[a][k] = FLT_MAX;
-                nd->hi[a][k] = -FLT_MAX;
-            }
-        const bbox *b = &t->nodes[0].box;
-        float m = t->margin;
-        nd->lo[0][0] = down(b->lo.x, m);
-        nd->lo[1][0] = down(b->lo.y, m);
-        nd->lo[2][0] = down(b->lo.z, m);
-        nd->hi[0][0] = up(b->hi.x, m);
-        nd->hi[1][0] = up(b->hi.y, m);
-        nd->hi[2][0] = up(b->hi.z, m);
-        int c, first = emit_packets(t, 0, &c);
-        nd->child[0] = -first - 1;
-        nd->count[0] = c;
-        nd->n = 1;
+        wide_clear(&t->wide[0], 1);
+        wide_child(t, &t->wide[0], 0, 0);
         return PTPB_OK;
     }
     collapse(t, 0, 0);
