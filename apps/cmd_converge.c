@@ -10,7 +10,10 @@
  * saved as PREFIX_reference/ for reuse. A method other than the scene's own (and the
  * reference) gets a fresh integrator block {type, max_bounces, rr_depth} with the
  * scene's bounce settings (its own defaults otherwise);
- * "transient_path_tracer" as a method renders 4 samples per pixel per iteration. */
+ * "transient_path_tracer" as a method renders 4 samples per pixel per iteration.
+ * Equal time (--time S): every method runs with renderer.timeout = S (and, unless
+ * --iterations is given, without an iteration limit), and the film it holds at the
+ * timeout is recorded as its last point; the reference never has a timeout. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -42,6 +45,9 @@ const char cmd_converge_usage[] =
     "                         (saved as PREFIX_reference.npy)\n"
     "  --methods A,B,...      integrators to compare (default: the scene's own)\n"
     "  --iterations N         iterations per method (default 64)\n"
+    "  --time S               equal time: each method runs S seconds (renderer.timeout;\n"
+    "                         no iteration limit unless --iterations); its film at the\n"
+    "                         timeout is its last point\n"
     "  --fit-from K           fit the slope over iterations >= K (default 4)\n"
     "  --set key.path=VALUE   override a scene key (repeatable), for every run\n"
     "  --threads N, --seed N  as for ptpb render\n"
@@ -50,12 +56,13 @@ const char cmd_converge_usage[] =
     "\n"
     "Exit status: 0 done, 1 render or write failure, 2 bad option or scene.\n";
 
-enum { OPT_REF = 1, OPT_REF_SPP, OPT_METHODS, OPT_ITER, OPT_FIT, OPT_SET, OPT_THREADS, OPT_SEED, OPT_OUT, OPT_HELP };
+enum { OPT_REF = 1, OPT_REF_SPP, OPT_METHODS, OPT_ITER, OPT_TIME, OPT_FIT, OPT_SET, OPT_THREADS, OPT_SEED, OPT_OUT, OPT_HELP };
 
 static const struct tool_option options[] = {
     {"--reference", NULL, 1, OPT_REF},   {"--reference-spp", NULL, 1, OPT_REF_SPP},
     {"--methods", NULL, 1, OPT_METHODS}, {"--iterations", NULL, 1, OPT_ITER},
     {"--fit-from", NULL, 1, OPT_FIT},    {"--set", NULL, 1, OPT_SET},
+    {"--time", NULL, 1, OPT_TIME},
     {"--threads", NULL, 1, OPT_THREADS}, {"--seed", NULL, 1, OPT_SEED},
     {"--output", "-o", 1, OPT_OUT},      {"--help", "-h", 0, OPT_HELP},
     {NULL, NULL, 0, 0},
@@ -68,7 +75,8 @@ struct converge_cli {
     int n_methods;
     const char *sets[MAX_SETS];
     int n_sets;
-    int reference_spp, iterations, fit_from, threads, seed_set, help;
+    int reference_spp, iterations, iterations_set, fit_from, threads, seed_set, help;
+    double time_s; /* --time: equal-time mode (renderer.timeout), 0 = off */
     char native[64]; /* the scene's own integrator */
     int max_bounces, rr_depth; /* the scene's, kept by every method and the reference */
     long long seed;
@@ -85,6 +93,7 @@ struct run_state {
     const float *ref;
     struct series *out;
     int last;
+    int seen; /* the last iteration reported */
 };
 
 static int split_methods(struct converge_cli *c, const char *list)
@@ -108,7 +117,12 @@ static int option(void *ctx, int id, const char *v)
         return tool_parse_int(v, 1, 1 << 24, &c->reference_spp) ? 0 : tool_usage_error(CMD, "--reference-spp: expected a positive integer, got '%s'", v);
     case OPT_METHODS: return split_methods(c, v);
     case OPT_ITER:
+        c->iterations_set = 1;
         return tool_parse_int(v, 1, 1 << 20, &c->iterations) ? 0 : tool_usage_error(CMD, "--iterations: expected a positive integer, got '%s'", v);
+    case OPT_TIME:
+        return tool_parse_double(v, &c->time_s) && c->time_s > 0 && c->time_s < 1e6
+                   ? 0
+                   : tool_usage_error(CMD, "--time: expected seconds > 0, got '%s'", v);
     case OPT_FIT:
         return tool_parse_int(v, 1, 1 << 20, &c->fit_from) ? 0 : tool_usage_error(CMD, "--fit-from: expected a positive integer, got '%s'", v);
     case OPT_SET:
@@ -165,6 +179,7 @@ static void on_iteration(void *user, const ptpb_film *film, int iteration, doubl
 {
     struct run_state *rs = user;
     struct series *s = rs->out;
+    rs->seen = iteration;
     int power = (iteration & (iteration - 1)) == 0;
     if ((!power && iteration != rs->last) || s->n == MAX_POINTS)
         return;
@@ -176,25 +191,32 @@ static void on_iteration(void *user, const ptpb_film *film, int iteration, doubl
 
 /* Overrides for one method: its fresh integrator block (unless it is the scene's own),
  * the user's --set lines, then its iteration count (for the path tracer: its sample
- * count). buf holds two strings of size/2 each. */
+ * count) and, with --time, renderer.timeout. buf holds three strings of size/3 each. */
 static int method_overrides(const struct converge_cli *c, const char *method, int native, const char **sets,
                             char *buf, size_t size)
 {
     int n = 0;
-    char *a = buf, *b = buf + size / 2;
+    size /= 3;
+    char *a = buf, *b = buf + size, *t = buf + 2 * size;
     int pt = strcmp(method, "transient_path_tracer") == 0;
     if (!native) { /* first, so that the user's integrator.KEY=... apply to it */
-        snprintf(a, size / 2, "integrator={\"type\": \"%s\", \"max_bounces\": %d, \"rr_depth\": %d}", method,
+        snprintf(a, size, "integrator={\"type\": \"%s\", \"max_bounces\": %d, \"rr_depth\": %d}", method,
                  c->max_bounces, c->rr_depth);
         sets[n++] = a;
     }
     for (int i = 0; i < c->n_sets; i++)
         sets[n++] = c->sets[i];
+    int iterations = c->time_s > 0 && !c->iterations_set ? (1 << 20) : c->iterations;
     if (pt)
-        snprintf(b, size / 2, "renderer.spp=%d", 4 * c->iterations);
+        snprintf(b, size, "renderer.spp=%d", 4 * iterations);
     else
-        snprintf(b, size / 2, "integrator.iterations=%d", c->iterations);
+        snprintf(b, size, "integrator.iterations=%d", iterations);
     sets[n++] = b;
+    /* the scene's own timeout, or --time's */
+    if (c->time_s > 0) {
+        snprintf(t, size, "renderer.timeout=%.17g", c->time_s);
+        sets[n++] = t;
+    }
     return n;
 }
 
@@ -239,9 +261,10 @@ static int reference(const struct converge_cli *c, const char *prefix, float **r
     sets[n++] = buf;
     char spp[64];
     snprintf(spp, sizeof spp, "renderer.spp=%d", c->reference_spp);
-    const char *all[MAX_SETS + 2];
+    const char *all[MAX_SETS + 3];
     memcpy(all, sets, sizeof(char *) * n);
     all[n++] = spp;
+    all[n++] = "renderer.timeout=0"; /* the reference runs to its sample count */
     ptpb_scene *s;
     FILE *null = fopen("/dev/null", "w");
     int rc = load(c, all, n, null, &s);
@@ -309,8 +332,8 @@ static double mse_at_time(const struct series *s, double t)
 static int run_method(const struct converge_cli *c, const char *method, const float *ref, size_t cells,
                       struct series *out)
 {
-    const char *sets[MAX_SETS + 2];
-    char buf[512];
+    const char *sets[MAX_SETS + 3];
+    char buf[768];
     int n = method_overrides(c, method, strcmp(method, c->native) == 0, sets, buf, sizeof buf);
     ptpb_scene *s;
     FILE *null = strcmp(method, c->native) ? fopen("/dev/null", "w") : NULL;
@@ -321,7 +344,7 @@ static int run_method(const struct converge_cli *c, const char *method, const fl
         return rc;
     out->method = method;
     out->n = 0;
-    struct run_state rs = {ref, out, c->iterations};
+    struct run_state rs = {ref, out, c->time_s > 0 && !c->iterations_set ? (1 << 20) : c->iterations, 0};
     ptpb_render_options o;
     render_options(c, &o);
     o.on_iteration = on_iteration;
@@ -333,6 +356,18 @@ static int run_method(const struct converge_cli *c, const char *method, const fl
         return tool_library_error(CMD, 1);
     }
     ptpb_film_dims(f, &w, &h, &t);
+    /* stopped at the timeout: the film as it stands is the last point (it may hold part
+     * of one more iteration than the last one reported) */
+    if (ptpb_film_timed_out(f) && (size_t)w * h * t * 3 == cells) {
+        if (out->n && out->iteration[out->n - 1] == rs.seen)
+            out->n--;
+        if (out->n < MAX_POINTS) {
+            out->iteration[out->n] = rs.seen;
+            out->seconds[out->n] = ptpb_film_wall_seconds(f);
+            out->mse[out->n] = ptpb_film_mse(f, ref);
+            out->n++;
+        }
+    }
     ptpb_film_destroy(f);
     ptpb_scene_destroy(s);
     if ((size_t)w * h * t * 3 != cells)

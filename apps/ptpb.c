@@ -536,6 +536,8 @@ static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_
     }
     if (ptpb_film_interrupted(film))
         fprintf(stderr, "ptpb: interrupted: wrote partial result\n");
+    else if (ptpb_film_timed_out(film) && !c->quiet)
+        fprintf(stderr, "ptpb: stopped at renderer.timeout after %.1f s (a normal end)\n", ptpb_film_wall_seconds(film));
     if (!c->quiet)
         print_summary(c, film);
     return 0;

@@ -93,7 +93,9 @@ void ptpb_render_options_default(ptpb_render_options *opts);
 
 /* Render the scene with its integrator. On success *out owns the film (release with
  * ptpb_film_destroy). An interrupted or timed-out render still succeeds, with what was
- * accumulated; ptpb_film_interrupted() tells. */
+ * accumulated. A stop by opts->interrupt (Ctrl-C) is an interruption:
+ * ptpb_film_interrupted() is 1. A stop at renderer.timeout is a normal end (an
+ * equal-time render): ptpb_film_interrupted() is 0 and ptpb_film_timed_out() is 1. */
 ptpb_status ptpb_render(ptpb_scene *scene, const ptpb_render_options *opts, ptpb_film **out);
 void ptpb_film_destroy(ptpb_film *film);
 
@@ -105,6 +107,9 @@ const float *ptpb_film_data(const ptpb_film *film);
 const double *ptpb_film_steady(const ptpb_film *film);
 void ptpb_film_time_axis(const ptpb_film *film, double *t_min_ns, double *t_max_ns);
 int ptpb_film_interrupted(const ptpb_film *film);
+int ptpb_film_timed_out(const ptpb_film *film);
+/* "completed", "timeout" (renderer.timeout) or "interrupt" (opts->interrupt); static */
+const char *ptpb_film_stop_reason(const ptpb_film *film);
 double ptpb_film_wall_seconds(const ptpb_film *film);
 uint64_t ptpb_film_samples(const ptpb_film *film); /* camera samples per pixel (mean) */
 /* Mean squared error of the film's current estimate (finished or still accumulating)

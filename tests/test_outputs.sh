@@ -66,5 +66,16 @@ rc=$?
 [ $rc -eq 0 ] && ok || bad "interrupted render exit code $rc"
 [ -s "$tmp/int/transient.npy" ] && ok || bad "interrupted render wrote no transient.npy"
 grep -q '"interrupted":[[:space:]]*true' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json does not mark the interruption"
+grep -q '"stop_reason":[[:space:]]*"interrupt"' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of an interruption"
+
+# renderer.timeout: a normal end (an equal-time render), not an interruption
+"$ptpb" render "$tmp/plane.json" -o "$tmp/tmo" --no-progress --quiet --set renderer.spp=100000000 \
+    --set renderer.timeout=1
+rc=$?
+[ $rc -eq 0 ] && ok || bad "timed-out render exit code $rc"
+[ -s "$tmp/tmo/transient.npy" ] && ok || bad "timed-out render wrote no transient.npy"
+grep -q '"interrupted":[[:space:]]*false' "$tmp/tmo/meta.json" 2>/dev/null && ok || bad "meta.json marks a timeout as an interruption"
+grep -q '"stop_reason":[[:space:]]*"timeout"' "$tmp/tmo/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of a timeout"
+grep -q '"stop_reason":[[:space:]]*"completed"' "$tmp/out/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of a full render"
 
 finish

@@ -378,7 +378,8 @@ static void test_bad_settings(void)
     remove(path);
 }
 
-/* renderer.timeout stops between tiles and iterations; the film keeps what was done. */
+/* renderer.timeout stops between tiles and iterations; the film keeps what was done, and
+ * the stop is a normal end (an equal-time render), not an interruption. */
 static void test_timeout(void)
 {
     struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0, 0};
@@ -391,9 +392,11 @@ static void test_timeout(void)
     o.quiet = 1;
     ptpb_film *f = NULL;
     CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
-    printf("timeout: interrupted %d after %.2f s with %llu samples per pixel\n", ptpb_film_interrupted(f),
-           ptpb_film_wall_seconds(f), (unsigned long long)ptpb_film_samples(f));
-    CHECK(ptpb_film_interrupted(f) == 1);
+    printf("timeout: %s (interrupted %d) after %.2f s with %llu samples per pixel\n", ptpb_film_stop_reason(f),
+           ptpb_film_interrupted(f), ptpb_film_wall_seconds(f), (unsigned long long)ptpb_film_samples(f));
+    CHECK(ptpb_film_interrupted(f) == 0);
+    CHECK(ptpb_film_timed_out(f) == 1);
+    CHECK(strcmp(ptpb_film_stop_reason(f), "timeout") == 0);
     CHECK(ptpb_film_wall_seconds(f) < 5.0);
     CHECK(ptpb_film_samples(f) > 0 && ptpb_film_samples(f) < 100000);
     ptpb_film_destroy(f);

@@ -287,6 +287,11 @@ void ptpb_film_time_axis(const struct ptpb_film *f, double *t_min_ns, double *t_
         *t_max_ns = f->t_max_ns;
 }
 int ptpb_film_interrupted(const struct ptpb_film *f) { return f->interrupted; }
+int ptpb_film_timed_out(const struct ptpb_film *f) { return f->timed_out; }
+const char *ptpb_film_stop_reason(const struct ptpb_film *f)
+{
+    return f->interrupted ? "interrupt" : f->timed_out ? "timeout" : "completed";
+}
 double ptpb_film_wall_seconds(const struct ptpb_film *f) { return f->wall_s; }
 uint64_t ptpb_film_samples(const struct ptpb_film *f)
 {

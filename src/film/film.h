@@ -44,7 +44,9 @@ struct ptpb_film {
     float *data;           /* H * W * T * 3 */
     double *steady;        /* H * W * 3 */
     uint32_t *samples;     /* H * W camera samples taken */
-    int interrupted;       /* 1 if stopped by Ctrl-C or the timeout */
+    int stopped;           /* set by the integrator: 1 if it stopped early (Ctrl-C or the timeout) */
+    int interrupted;       /* 1 if stopped early by the interrupt flag (Ctrl-C); set by ptpb_render */
+    int timed_out;         /* 1 if stopped early by renderer.timeout: a normal end; set by ptpb_render */
     int finished;          /* 1 after film_finish */
     double wall_s;
     uint64_t seed;

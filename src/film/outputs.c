@@ -349,6 +349,7 @@ static void meta_stats(cJSON *m, const struct ptpb_film *f)
     add_u64(m, "seed", f->seed);
     cJSON_AddNumberToObject(m, "threads", f->threads);
     cJSON_AddBoolToObject(m, "interrupted", f->interrupted);
+    cJSON_AddStringToObject(m, "stop_reason", ptpb_film_stop_reason(f));
     if (f->n_method_settings > 0)
         cJSON_AddItemToObject(m, "method_settings", meta_method_settings(f));
     cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);

@@ -52,8 +52,9 @@ struct integrator_desc {
      * ones (type, max_bounces, rr_depth); the loader warns about any other key. */
     const char *const *keys;
     /* Render into film (sums + sample counts; the driver calls film_finish) with the
-     * settings parse stored in scene->integrator.settings. Sets film->interrupted when
-     * stopped early. */
+     * settings parse stored in scene->integrator.settings. Sets film->stopped when
+     * stopped early (render_should_stop); ptpb_render then tells an interruption from a
+     * timeout. */
     ptpb_status (*render)(struct ptpb_scene *scene, struct ptpb_film *film,
                           const struct render_context *ctx);
     /* Optional: read and validate the method's keys once, when the scene is loaded (errors

@@ -25,6 +25,7 @@
  *
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 
@@ -366,7 +367,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
             render_iteration_done(ctx, film, s1 / 4);
     }
     progress_end(&prog, done);
-    film->interrupted = stop;
+    film->stopped = stop;
     return PTPB_OK;
 }
 
@@ -381,7 +382,7 @@ const struct integrator_desc integrator_transient_path_tracer = {
 /* ---------------------------------------------------------------- PTPT */
 
 /* Keys of "ptpt" (besides max_bounces, rr_depth):
- *   iterations         -       64     progressive iterations
+ *   iterations         -       64     progressive iterations (with renderer.timeout: until then)
  *   spp_per_iteration  -       1      camera samples per pixel per iteration
  *   time_bandwidth     ns      4 bins kernel half-width T_1 of the first iteration
  *   alpha              -       0.8    T_{i+1} = T_i (i + alpha) / (i + 1)
@@ -405,7 +406,9 @@ static ptpb_status ptpt_settings(const struct ptpb_scene *s, struct ptpt_setting
     double bin = s->transient.enabled ? (s->transient.t_max_ns - s->transient.t_min_ns) / s->transient.bins : 0.0;
     const char *kernel;
     ptpb_status st = PTPB_OK;
-    if ((st = params_int(&p, "iterations", 64, 1, &o->iterations)) ||
+    /* with renderer.timeout, the default is to iterate until the timeout (equal time) */
+    int until_timeout = s->renderer.timeout_s > 0 && !params_has(&p, "iterations");
+    if ((st = params_int(&p, "iterations", until_timeout ? INT_MAX : 64, 1, &o->iterations)) ||
         (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp_per_iteration)) ||
         (st = params_double_min(&p, "time_bandwidth", 4.0 * bin, 0.0, &o->time_bandwidth_ns)) ||
         (st = params_double(&p, "alpha", 0.8, &o->alpha)) || (st = params_bool(&p, "progressive", 1, &o->progressive)) ||
@@ -441,7 +444,7 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
     struct progressive sched;
     progressive_init(&sched, 0.0, o.time_bandwidth_ns, o.alpha, 0.0, o.progressive ? 1.0 : 0.0);
     film_setting_string(film, "method", "ptpt");
-    film_setting_number(film, "iterations", o.iterations);
+    film_setting_number(film, "iterations", o.iterations == INT_MAX ? 0 : o.iterations); /* 0: until the timeout */
     film_setting_number(film, "spp_per_iteration", o.spp_per_iteration);
     film_setting_string(film, "temporal_kernel", temporal_kernel_name(o.kernel));
     film_setting_number(film, "time_bandwidth_ns", o.time_bandwidth_ns);
@@ -454,16 +457,17 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
     progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
                    ctx->progress);
     double done = 0;
-    int stop = 0;
+    int stop = 0, finished = 0;
     for (int i = 0; i < o.iterations && !stop; i++) {
         base.h_ns = sched.T;
         stop = render_pass(&base, ctx, i * o.spp_per_iteration, (i + 1) * o.spp_per_iteration, &prog, &done);
         if (!stop)
-            render_iteration_done(ctx, film, i + 1);
+            render_iteration_done(ctx, film, finished = i + 1);
         progressive_advance(&sched);
     }
     progress_end(&prog, done);
-    film->interrupted = stop;
+    film_setting_number(film, "iterations_done", finished);
+    film->stopped = stop;
     return PTPB_OK;
 }
 

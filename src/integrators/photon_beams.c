@@ -59,6 +59,7 @@
  * camera paths are camera_path.c, and each kernel is one file in kernels/ behind
  * kernels/kernel.h (beam_beam_1d.c, beam_beam_2d.c, point_beam_2d.c,
  * surface_photon_2d.c), chosen from the table in kernels/kernels.c. */
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -157,7 +158,9 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     ptpb_status st;
     o->method = method;
     o->long_beams = 0;
-    if ((st = params_int(&p, "iterations", 16, 1, &o->iterations)) ||
+    /* with renderer.timeout, the default is to iterate until the timeout (equal time) */
+    int until_timeout = s->renderer.timeout_s > 0 && !params_has(&p, "iterations");
+    if ((st = params_int(&p, "iterations", until_timeout ? INT_MAX : 16, 1, &o->iterations)) ||
         (st = params_int(&p, "photons_per_iteration", 10000, 1, &o->photons)) ||
         (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp)) ||
         (!points && (st = params_string(&p, "kernel", classic ? "2d" : "1d", &kernel))) ||
@@ -208,7 +211,8 @@ static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, 
                             double beta_r, double beta_t)
 {
     film_setting_string(film, "method", method_names[set->method]);
-    film_setting_number(film, "iterations", set->iterations);
+    /* 0 = until renderer.timeout */
+    film_setting_number(film, "iterations", set->iterations == INT_MAX ? 0 : set->iterations);
     film_setting_number(film, "photons_per_iteration", set->photons);
     film_setting_number(film, "spp_per_iteration", set->spp);
     film_setting_string(film, "kernel", set->kernel->key);
@@ -285,9 +289,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
         base.T = sched.T;
         base.camera_opl_max = film->unwarp ? INFINITY : win.camera_opl_hi;
         stop = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
-        done = it + 1;
-        if (!stop)
-            render_iteration_done(ctx, film, done);
+        if (!stop) /* complete iterations (a stop may leave part of one more in the film) */
+            render_iteration_done(ctx, film, done = it + 1);
         if (set->progressive) {
             progressive_advance(&sched);
             progressive_advance(&sched_s);
@@ -295,7 +298,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
         progress_update(&prog, done);
     }
     progress_end(&prog, done);
-    film->interrupted = stop;
+    film_setting_number(film, "iterations_done", done);
+    film->stopped = stop;
     beam_bvh_fini(&bvh);
     photon_grid_fini(&grid);
     photon_tracer_fini(&pt);

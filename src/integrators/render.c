@@ -111,6 +111,12 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     rendering = &ctx;
     st = desc->render(s, film, &ctx);
     rendering = NULL;
+    /* an early stop: Ctrl-C (the interrupt flag) is an interruption; else it was the
+     * deadline, renderer.timeout, which ends an equal-time render normally */
+    if (film->stopped) {
+        film->interrupted = ctx.interrupt && *ctx.interrupt;
+        film->timed_out = !film->interrupted;
+    }
     film->wall_s = render_now_seconds() - start;
     if (st != PTPB_OK) {
         ptpb_film_destroy(film);
