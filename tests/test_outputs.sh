@@ -53,7 +53,12 @@ assert ms["method"] == "progressive_photon_beams" and ms["iterations"] == 2, ms
 assert ms["photons_per_iteration"] == 200 and ms["kernel"] == "2d" and ms["estimator"] == "beam x beam 2d", ms
 assert ms["footprint"] == "exponential" and ms["long_beams"] is False and ms["progressive"] is True, ms
 assert isinstance(ms["radius_m"], float) and ms["radius_m"] > 0, ms
-assert ms["time_bandwidth_ns"] == 0 and ms["temporal_kernel"] == "histogram" and ms["beta_r"] == 0.5, ms
+# the derived defaults: R_1 = 2 pixel footprints at the median surface depth (camera in
+# vacuum above a quad), T_1 = 2 film bins (2 ns each), beta_t = 1/2, beta_r = (1 - 1/2) / 2
+assert ms["radius_from"] == "surfaces" and ms["radius_pixels"] == 2 and 1.9 < ms["radius_depth_m"] < 3, ms
+assert ms["time_bandwidth_bins"] == 2 and abs(ms["time_bandwidth_ns"] - 4) < 1e-12, ms
+assert ms["temporal_kernel"] == "box" and ms["beta_t"] == 0.5 and ms["beta_r"] == 0.25, ms
+assert ms["iterations_done"] == 2, ms
 PY
 
 # Ctrl-C: a long render stops, writes what it has, marks it

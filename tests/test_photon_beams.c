@@ -646,7 +646,8 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     else
         snprintf(integ, sizeof integ,
                  "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
-                 " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s}",
+                 " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s,"
+                 " \"time_bandwidth\": 0}",
                  8, spp_iter, long_beams ? "true" : "false");
     snprintf(json, sizeof json, glass_fmt, light, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
@@ -715,7 +716,7 @@ static void test_threads_glass(void)
     char integ[512], json[4096], scene[4096];
     snprintf(integ, sizeof integ,
              "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 4, \"iterations\": 2,"
-             " \"photons_per_iteration\": 3000, \"spp_per_iteration\": 2, \"radius\": 0.02}");
+             " \"photons_per_iteration\": 3000, \"spp_per_iteration\": 2, \"radius\": 0.02, \"time_bandwidth\": 0}");
     snprintf(scene, sizeof scene, glass_fmt, area_light, integ, 1);
     /* a lambert floor below everything */
     const char *floor_prim = "{\"type\": \"quad\", \"bsdf\": {\"type\": \"lambert\", \"albedo\": 0.6},"
@@ -761,7 +762,7 @@ static const char *plane_fmt =
     " \"camera\": {\"type\": \"pinhole\", \"resolution\": [5, 4], \"fov\": 50,"
     "   \"transform\": {\"position\": [0.2, 2.0, 0.1], \"look_at\": [0, 0, 0], \"up\": [0, 0, -1]}},"
     " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": 8,"
-    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": 16, \"surface_radius\": 0.02},"
+    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": 16, \"surface_radius\": 0.02, \"time_bandwidth\": 0},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 16, \"bins\": 56, \"unwarp\": %s}}";
 
 

@@ -4,15 +4,20 @@
  * baselines that share its camera paths: "photon_beams" (non-progressive, 2D, Marco et
  * al. 2017) and "photon_points" (progressive volumetric photon points, point x beam 2D).
  *
- * Keys of the "integrator" object (beyond type, max_bounces, rr_depth):
- *   iterations             int >= 1    16      progressive iterations (renderer.spp unused)
+ * Keys of the "integrator" object (beyond type, max_bounces, rr_depth); the defaults that
+ * are derived from the scene are recorded in meta.json's method_settings (radius_from,
+ * radius_depth_m, radius_pixels, time_bandwidth_bins):
+ *   iterations             int >= 1    16      progressive iterations (renderer.spp unused);
+ *                                              with renderer.timeout: until the timeout
  *   photons_per_iteration  int >= 1    10000   light paths M traced per iteration
  *   spp_per_iteration      int >= 1    1       camera samples per pixel per iteration
  *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R);
  *                                              "2d" = beam x beam 2D, box K2 = 1/(pi R^2)
- *   radius                 metres > 0  2 pixel footprints (default_radius)   R_1
+ *   radius                 metres > 0  2 pixel footprints at the median depth the camera
+ *                                              sees, surfaces or medium (default_radius)   R_1
  *   alpha                  (0, 1)      2/3     shrinking rate (Eq. 20)
- *   time_bandwidth         ns >= 0     0       T_1, half-width of a temporal box kernel
+ *   time_bandwidth         ns >= 0     2 film bins (photon_points: 1; photon_beams: 0)
+ *                                              T_1, half-width of a temporal box kernel
  *                                              (K_T = 1/(2T) on [t - T, t + T]); 0 = histogram
  *   beta_t                 [0, 1)      1/2 with a temporal kernel, else 0
  *                                              the shrinking share of T; R gets 1 - beta_t
@@ -96,6 +101,10 @@ struct pb_settings {
     int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
     enum temporal_kernel tkernel; /* K_T of Eq. 18 when time_bandwidth > 0 */
     int surface_smooth;           /* surface photons: 2D Epanechnikov kernel (else box) */
+    /* how the defaults were derived from the scene, for meta.json */
+    const char *radius_from;      /* "scene" (the key), or default_radius's "surfaces", "medium", "bounds" */
+    double radius_depth;          /* default_radius's median depth (metres); 0 with the key */
+    double time_bandwidth_bins;   /* the default T_1 in film bins; 0 with the key or no film window */
 };
 
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
@@ -108,45 +117,107 @@ static const char *const point_keys[] = {"iterations", "photons_per_iteration", 
                                          "surface_radius", "temporal_kernel", "surface_kernel", NULL};
 
 /* The default radius R_1 (metres), from what the camera sees: RADIUS_PIXELS times the
- * footprint of one pixel at the median distance of the first surfaces seen by a 9 x 9
- * grid of camera rays (rays that see nothing count as the scene's bounds diagonal), and
- * at most 1% of the bounds diagonal. A blur below a few pixels cannot be seen, and a
- * scene with a big floor far from the action (pumpkin) no longer gets a radius of
- * decimetres. */
+ * footprint of one pixel at the median depth seen by a 9 x 9 grid of camera rays. A ray's
+ * depth is the distance to the first surface it meets, at most the distance at which a
+ * footprint of RADIUS_PIXELS would be 1% of the bounds diagonal (a big floor far from the
+ * action, pumpkin, does not inflate R); a ray that meets no surface counts, when the
+ * camera sits in a scattering medium, the medium depth below, else the (capped) bounds
+ * diagonal. A blur below a few pixels cannot be seen.
+ * The medium depth (beyond the paper): how far the ray sees into the medium, its
+ * distance to the closest approach of the nearest point or spot light (where the
+ * in-scattered radiance peaks), at most MEDIUM_DEPTH_MFP mean free paths (channel mean of
+ * sigma_t; the transmittance is then e^-2). In an unbounded medium the bounds are only
+ * the camera and the lights, so the 1% cap would otherwise pick R. */
 #define RADIUS_PIXELS 2.0
-static int cmp_double(const void *a, const void *b)
+#define MEDIUM_DEPTH_MFP 2.0
+struct radius_choice {
+    double radius, depth; /* R_1 and the median depth it came from (metres) */
+    const char *from;     /* "surfaces", "medium" or "bounds": what the median ray saw */
+};
+
+struct depth_sample {
+    double d;
+    int kind; /* 0 surface, 1 medium, 2 bounds */
+};
+
+static int cmp_depth(const void *a, const void *b)
 {
-    double x = *(const double *)a, y = *(const double *)b;
+    double x = ((const struct depth_sample *)a)->d, y = ((const struct depth_sample *)b)->d;
     return (x > y) - (x < y);
 }
 
-static double default_radius(const struct ptpb_scene *s)
+/* The medium depth of the camera ray o + s w (INFINITY in vacuum or a clear medium). */
+static double medium_depth(const struct ptpb_scene *s, vec3 o, vec3 w)
 {
+    if (s->camera.medium < 0)
+        return INFINITY;
+    const struct medium *m = &s->media[s->camera.medium];
+    double sigma_t = (m->sigma_t.r + m->sigma_t.g + m->sigma_t.b) / 3.0;
+    if (!(sigma_t > 0))
+        return INFINITY;
+    double depth = MEDIUM_DEPTH_MFP / sigma_t, best = INFINITY;
+    for (int i = 0; i < s->n_lights; i++) {
+        const struct light *l = &s->lights[i];
+        if (l->type == LIGHT_AREA)
+            continue;
+        vec3 d = v3_sub(l->position, o);
+        double along = v3_dot(d, w), miss = v3_length(v3_sub(d, v3_scale(w, along)));
+        if (along > 0 && miss < best) {
+            best = miss;
+            depth = fmin(along, MEDIUM_DEPTH_MFP / sigma_t);
+        }
+    }
+    return depth;
+}
+
+static struct radius_choice default_radius(const struct ptpb_scene *s)
+{
+    struct radius_choice rc = {0.01, 0.0, "bounds"};
     double diag = bbox_diagonal(s->bounds);
-    if (!(diag > 0))
-        return 0.01;
     const struct camera *cam = &s->camera;
-    double d[81];
+    /* the angle one pixel spans at the image centre */
+    int cx = cam->width / 2, cy = cam->height / 2;
+    vec3 a = camera_ray_dir(cam, cx, cy, 0.0, 0.5), b = camera_ray_dir(cam, cx, cy, 1.0, 0.5);
+    double pixel_angle = v3_length(v3_sub(a, b));
+    if (!(pixel_angle > 0))
+        return rc;
+    double cap = diag > 0 ? 0.01 * diag / (RADIUS_PIXELS * pixel_angle) : INFINITY;
+    struct depth_sample d[81];
     int n = 0;
     for (int j = 0; j < 9; j++)
         for (int i = 0; i < 9; i++) {
             int px = (int)((i + 0.5) / 9.0 * cam->width), py = (int)((j + 0.5) / 9.0 * cam->height);
             vec3 w = camera_ray_dir(cam, px, py, 0.5, 0.5);
             struct hit h;
-            d[n++] = geometry_intersect(s->geometry, cam->position, w, 0.0, INFINITY, &h) ? h.t : diag;
+            double md = medium_depth(s, cam->position, w);
+            if (geometry_intersect(s->geometry, cam->position, w, 0.0, INFINITY, &h))
+                d[n++] = (struct depth_sample){fmin(h.t, cap), 0};
+            else if (isfinite(md))
+                d[n++] = (struct depth_sample){md, 1};
+            else
+                d[n++] = (struct depth_sample){fmin(diag, cap), 2};
         }
-    qsort(d, (size_t)n, sizeof *d, cmp_double);
-    /* the angle one pixel spans at the image centre */
-    int cx = cam->width / 2, cy = cam->height / 2;
-    vec3 a = camera_ray_dir(cam, cx, cy, 0.0, 0.5), b = camera_ray_dir(cam, cx, cy, 1.0, 0.5);
-    double pixel_angle = v3_length(v3_sub(a, b));
-    double r = RADIUS_PIXELS * d[n / 2] * pixel_angle;
-    return r > 0 && r < 0.01 * diag ? r : 0.01 * diag;
+    qsort(d, (size_t)n, sizeof *d, cmp_depth);
+    static const char *const kinds[] = {"surfaces", "medium", "bounds"};
+    double r = RADIUS_PIXELS * d[n / 2].d * pixel_angle;
+    if (r > 0 && isfinite(r))
+        rc = (struct radius_choice){r, d[n / 2].d, kinds[d[n / 2].kind]};
+    return rc;
+}
+
+/* The default T_1, in film bins: the space-time kernel of Eq. 18 (with beta_t = 1/2, the
+ * optimum of Eq. 25). progressive_photon_beams: two bins (at equal time on
+ * bench/scenes/media_only.json, 20 s, R_1 2.5 cm: MSE 2.3e-9 with one bin, 1.8e-9 with
+ * two, 5.5e-9 with the histogram; docs/convergence.md); photon_points: one bin;
+ * photon_beams (the non-progressive 2017 method): none, the histogram. */
+static double default_bandwidth_bins(enum pb_method method)
+{
+    return method == PB_PROGRESSIVE ? 2.0 : method == PB_POINTS ? 1.0 : 0.0;
 }
 
 /* PB_CLASSIC: the same keys, with the 2D kernel, the uniform footprint and a fixed radius
- * by default. PB_POINTS: no kernel, footprint or long_beams; the temporal kernel is on by
- * default (T_1 = one film bin). */
+ * by default. PB_POINTS: no kernel, footprint or long_beams. The temporal kernel is on by
+ * default for the progressive methods (T_1 = default_bandwidth_bins film bins). */
 static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method method, struct pb_settings *o)
 {
     struct params p;
@@ -158,6 +229,12 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     ptpb_status st;
     o->method = method;
     o->long_beams = 0;
+    struct radius_choice rc = {0.0, 0.0, "scene"};
+    if (!params_has(&p, "radius"))
+        rc = default_radius(s);
+    o->radius_from = rc.from;
+    o->radius_depth = rc.depth;
+    o->time_bandwidth_bins = params_has(&p, "time_bandwidth") || !(bin_ns > 0) ? 0.0 : default_bandwidth_bins(method);
     /* with renderer.timeout, the default is to iterate until the timeout (equal time) */
     int until_timeout = s->renderer.timeout_s > 0 && !params_has(&p, "iterations");
     if ((st = params_int(&p, "iterations", until_timeout ? INT_MAX : 16, 1, &o->iterations)) ||
@@ -165,9 +242,9 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         (st = params_int(&p, "spp_per_iteration", 1, 1, &o->spp)) ||
         (!points && (st = params_string(&p, "kernel", classic ? "2d" : "1d", &kernel))) ||
         (!points && (st = params_string(&p, "footprint", classic ? "uniform" : "exponential", &footprint))) ||
-        (st = params_double(&p, "radius", default_radius(s), &o->radius)) ||
+        (st = params_double(&p, "radius", rc.radius, &o->radius)) ||
         (st = params_double(&p, "alpha", 2.0 / 3.0, &o->alpha)) ||
-        (st = params_double_min(&p, "time_bandwidth", points ? bin_ns : 0.0, 0.0, &o->time_bandwidth)) ||
+        (st = params_double_min(&p, "time_bandwidth", o->time_bandwidth_bins * bin_ns, 0.0, &o->time_bandwidth)) ||
         (st = params_double(&p, "beta_t", o->time_bandwidth > 0 ? 0.5 : 0.0, &o->beta_t)) ||
         (st = params_bool(&p, "progressive", !classic, &o->progressive)) ||
         (!points && (st = params_bool(&p, "long_beams", 0, &o->long_beams))) ||
@@ -222,10 +299,19 @@ static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, 
     if (set->kernel->query == BEAM_QUERY_CHORD)
         film_setting_string(film, "footprint", set->footprint_exact ? "exponential" : "uniform");
     film_setting_number(film, "radius_m", set->radius);
+    /* the derived defaults: R_1 = RADIUS_PIXELS pixel footprints at radius_depth_m, as seen
+     * by the median camera ray ("surfaces", "medium" or "bounds"); "scene" = the key */
+    film_setting_string(film, "radius_from", set->radius_from);
+    if (set->radius_depth > 0) {
+        film_setting_number(film, "radius_depth_m", set->radius_depth);
+        film_setting_number(film, "radius_pixels", RADIUS_PIXELS);
+    }
     film_setting_bool(film, "surface_photons", set->surface_photons);
     film_setting_number(film, "surface_radius_m", set->surface_radius);
     film_setting_string(film, "surface_kernel", set->surface_smooth ? "epanechnikov" : "box");
     film_setting_number(film, "time_bandwidth_ns", set->time_bandwidth);
+    /* the default T_1 in film bins (0: the key, or no film window) */
+    film_setting_number(film, "time_bandwidth_bins", set->time_bandwidth_bins);
     film_setting_string(film, "temporal_kernel",
                         set->time_bandwidth > 0 ? temporal_kernel_name(set->tkernel) : "histogram");
     film_setting_number(film, "alpha", set->alpha);
