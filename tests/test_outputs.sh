@@ -54,8 +54,10 @@ assert ms["photons_per_iteration"] == 200 and ms["kernel"] == "2d" and ms["estim
 assert ms["footprint"] == "exponential" and ms["long_beams"] is False and ms["progressive"] is True, ms
 assert isinstance(ms["radius_m"], float) and ms["radius_m"] > 0, ms
 # the derived defaults: R_1 = 2 pixel footprints at the median surface depth (camera in
-# vacuum above a quad), T_1 = 2 film bins (2 ns each), beta_t = 1/2, beta_r = (1 - 1/2) / 2
-assert ms["radius_from"] == "surfaces" and ms["radius_pixels"] == 2 and 1.9 < ms["radius_depth_m"] < 3, ms
+# vacuum above a quad; 6 x 5 wide pixels: the depth is capped so that R_1 is 1% of the
+# 6 m bounds diagonal), T_1 = 2 film bins (2 ns each), beta_t = 1/2, beta_r = (1 - 1/2) / 2
+assert ms["radius_from"] == "surfaces" and ms["radius_pixels"] == 2 and 0 < ms["radius_depth_m"] <= 2.5, ms
+assert abs(ms["radius_m"] - 0.06) < 1e-9, ms
 assert ms["time_bandwidth_bins"] == 2 and abs(ms["time_bandwidth_ns"] - 4) < 1e-12, ms
 assert ms["temporal_kernel"] == "box" and ms["beta_t"] == 0.5 and ms["beta_r"] == 0.25, ms
 assert ms["iterations_done"] == 2, ms
