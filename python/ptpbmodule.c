@@ -142,7 +142,10 @@ static PyGetSetDef result_getset[] = {
      "float64 (H, W, 3): radiance integrated over all times (loaded: steady.exr, float32 precision)", NULL},
     {"times", (getter)get_times, NULL, "float64 (T,): bin centres, ns", NULL},
     {"meta", (getter)get_meta, NULL, "dict: meta.json as save() would write it", NULL},
-    {"interrupted", (getter)get_interrupted, NULL, "True if the render stopped early", NULL},
+    {"interrupted", (getter)get_interrupted, NULL,
+     "True if the render was stopped early by Ctrl-C or the progress callback (a stop at renderer.timeout "
+     "is a normal end: meta[\"stop_reason\"] == \"timeout\")",
+     NULL},
     {NULL, NULL, NULL, NULL, NULL},
 };
 

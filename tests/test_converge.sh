@@ -25,6 +25,16 @@ slope=$(echo "$out" | awk '/^transient_path_tracer:/{m=1} m && /fitted/{print $N
 echo "path tracer slope: $slope"
 awk -v s="$slope" 'BEGIN { exit !(s > -1.25 && s < -0.75) }' && ok || bad "path tracer slope $slope not near -1"
 echo "$out" | grep -q "equal time" && ok || bad "no equal-time line"
+# equal time: --time S stops every method at S seconds; the film at the timeout is the last point
+out=$("$ptpb" converge "$tmp/s.json" --reference "$tmp/c_reference/transient.npy" --methods ptpt,transient_path_tracer \
+      --time 0.5 -o "$tmp/t" 2>&1)
+rc=$?
+[ $rc -eq 0 ] && ok || bad "converge --time exit $rc: $out"
+t_eq=$(echo "$out" | sed -n 's/^equal time (\([0-9.]*\) s).*/\1/p')
+echo "equal time at $t_eq s"
+awk -v t="$t_eq" 'BEGIN { exit !(t >= 0.45 && t < 3) }' && ok || bad "--time 0.5: equal time at '$t_eq' s"
+"$ptpb" converge "$tmp/s.json" --reference "$tmp/c_reference/transient.npy" --time 0 >/dev/null 2>&1
+[ $? -eq 2 ] && ok || bad "--time 0 must exit 2"
 "$ptpb" converge "$tmp/s.json" --iterations 4 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "missing reference must exit 2"
 "$ptpb" converge "$tmp/s.json" --reference "$tmp/nope.npy" >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "missing reference file must exit 2"
 finish
