@@ -53,7 +53,14 @@ assert ms["method"] == "progressive_photon_beams" and ms["iterations"] == 2, ms
 assert ms["photons_per_iteration"] == 200 and ms["kernel"] == "2d" and ms["estimator"] == "beam x beam 2d", ms
 assert ms["footprint"] == "exponential" and ms["long_beams"] is False and ms["progressive"] is True, ms
 assert isinstance(ms["radius_m"], float) and ms["radius_m"] > 0, ms
-assert ms["time_bandwidth_ns"] == 0 and ms["temporal_kernel"] == "histogram" and ms["beta_r"] == 0.5, ms
+# the derived defaults: R_1 = 2 pixel footprints at the median surface depth (camera in
+# vacuum above a quad; 6 x 5 wide pixels: the depth is capped so that R_1 is 1% of the
+# 6 m bounds diagonal), T_1 = 2 film bins (2 ns each), beta_t = 1/2, beta_r = (1 - 1/2) / 2
+assert ms["radius_from"] == "surfaces" and ms["radius_pixels"] == 2 and 0 < ms["radius_depth_m"] <= 2.5, ms
+assert abs(ms["radius_m"] - 0.06) < 1e-9, ms
+assert ms["time_bandwidth_bins"] == 2 and abs(ms["time_bandwidth_ns"] - 4) < 1e-12, ms
+assert ms["temporal_kernel"] == "box" and ms["beta_t"] == 0.5 and ms["beta_r"] == 0.25, ms
+assert ms["iterations_done"] == 2, ms
 PY
 
 # Ctrl-C: a long render stops, writes what it has, marks it
@@ -66,5 +73,16 @@ rc=$?
 [ $rc -eq 0 ] && ok || bad "interrupted render exit code $rc"
 [ -s "$tmp/int/transient.npy" ] && ok || bad "interrupted render wrote no transient.npy"
 grep -q '"interrupted":[[:space:]]*true' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json does not mark the interruption"
+grep -q '"stop_reason":[[:space:]]*"interrupt"' "$tmp/int/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of an interruption"
+
+# renderer.timeout: a normal end (an equal-time render), not an interruption
+"$ptpb" render "$tmp/plane.json" -o "$tmp/tmo" --no-progress --quiet --set renderer.spp=100000000 \
+    --set renderer.timeout=1
+rc=$?
+[ $rc -eq 0 ] && ok || bad "timed-out render exit code $rc"
+[ -s "$tmp/tmo/transient.npy" ] && ok || bad "timed-out render wrote no transient.npy"
+grep -q '"interrupted":[[:space:]]*false' "$tmp/tmo/meta.json" 2>/dev/null && ok || bad "meta.json marks a timeout as an interruption"
+grep -q '"stop_reason":[[:space:]]*"timeout"' "$tmp/tmo/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of a timeout"
+grep -q '"stop_reason":[[:space:]]*"completed"' "$tmp/out/meta.json" 2>/dev/null && ok || bad "meta.json: stop_reason of a full render"
 
 finish

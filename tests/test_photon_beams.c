@@ -378,7 +378,8 @@ static void test_bad_settings(void)
     remove(path);
 }
 
-/* renderer.timeout stops between tiles and iterations; the film keeps what was done. */
+/* renderer.timeout stops between tiles and iterations; the film keeps what was done, and
+ * the stop is a normal end (an equal-time render), not an interruption. */
 static void test_timeout(void)
 {
     struct config c = {1.0, 100000, 2000, 1, 0.02, 0, 0, 0, 0, 0};
@@ -391,9 +392,11 @@ static void test_timeout(void)
     o.quiet = 1;
     ptpb_film *f = NULL;
     CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
-    printf("timeout: interrupted %d after %.2f s with %llu samples per pixel\n", ptpb_film_interrupted(f),
-           ptpb_film_wall_seconds(f), (unsigned long long)ptpb_film_samples(f));
-    CHECK(ptpb_film_interrupted(f) == 1);
+    printf("timeout: %s (interrupted %d) after %.2f s with %llu samples per pixel\n", ptpb_film_stop_reason(f),
+           ptpb_film_interrupted(f), ptpb_film_wall_seconds(f), (unsigned long long)ptpb_film_samples(f));
+    CHECK(ptpb_film_interrupted(f) == 0);
+    CHECK(ptpb_film_timed_out(f) == 1);
+    CHECK(strcmp(ptpb_film_stop_reason(f), "timeout") == 0);
     CHECK(ptpb_film_wall_seconds(f) < 5.0);
     CHECK(ptpb_film_samples(f) > 0 && ptpb_film_samples(f) < 100000);
     ptpb_film_destroy(f);
@@ -643,7 +646,8 @@ static void test_against_path_tracer(const char *light, int long_beams, int spp_
     else
         snprintf(integ, sizeof integ,
                  "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
-                 " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s}",
+                 " \"photons_per_iteration\": 5000, \"spp_per_iteration\": %d, \"radius\": 0.01, \"long_beams\": %s,"
+                 " \"time_bandwidth\": 0}",
                  8, spp_iter, long_beams ? "true" : "false");
     snprintf(json, sizeof json, glass_fmt, light, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
@@ -712,7 +716,7 @@ static void test_threads_glass(void)
     char integ[512], json[4096], scene[4096];
     snprintf(integ, sizeof integ,
              "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 4, \"iterations\": 2,"
-             " \"photons_per_iteration\": 3000, \"spp_per_iteration\": 2, \"radius\": 0.02}");
+             " \"photons_per_iteration\": 3000, \"spp_per_iteration\": 2, \"radius\": 0.02, \"time_bandwidth\": 0}");
     snprintf(scene, sizeof scene, glass_fmt, area_light, integ, 1);
     /* a lambert floor below everything */
     const char *floor_prim = "{\"type\": \"quad\", \"bsdf\": {\"type\": \"lambert\", \"albedo\": 0.6},"
@@ -760,7 +764,7 @@ static const char *plane_fmt =
     " \"camera\": {\"type\": \"pinhole\", \"resolution\": [5, 4], \"fov\": 50,"
     "   \"transform\": {\"position\": [0.2, 2.0, 0.1], \"look_at\": [0, 0, 0], \"up\": [0, 0, -1]}},"
     " \"integrator\": {\"type\": \"progressive_photon_beams\", \"max_bounces\": 1, \"iterations\": 8,"
-    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": 16, \"surface_radius\": 0.02},"
+    "   \"photons_per_iteration\": %d, \"spp_per_iteration\": 16, \"surface_radius\": 0.02, \"time_bandwidth\": 0},"
     " \"transient\": {\"t_min\": 2, \"t_max\": 16, \"bins\": 56, \"unwarp\": %s}}";
 
 
