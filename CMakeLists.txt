@@ -14,7 +14,8 @@ option(PTPB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 # (-O3 -march=native: AVX2/FMA where present). Measured in docs/benchmarks.md.
 option(PTPB_NATIVE "Optimise for the building machine's CPU (-O3 -march=native)" OFF)
 if(PTPB_NATIVE)
-  set(CMAKE_C_FLAGS_RELEASE "-O3 -march=native -DNDEBUG")
+  # -O3's inlining makes GCC 12 report maybe-uninitialized false positives (option parsing)
+  set(CMAKE_C_FLAGS_RELEASE "-O3 -march=native -DNDEBUG -Wno-maybe-uninitialized")
 endif()
 
 add_compile_options(-Wall -Wextra -Wswitch -Wno-unused-parameter -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE)

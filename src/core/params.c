@@ -255,7 +255,7 @@ static int read_triple(const cJSON *v, double c[3])
 ptpb_status params_rgb(struct params *p, const char *key, rgb def, double min, rgb *out)
 {
     const cJSON *v = params_get(p, key);
-    double c[3];
+    double c[3] = {0, 0, 0};
     if (!v) {
         *out = def;
         return PTPB_OK;
@@ -280,7 +280,7 @@ ptpb_status params_rgb(struct params *p, const char *key, rgb def, double min, r
 ptpb_status params_vec3(struct params *p, const char *key, vec3 def, vec3 *out)
 {
     const cJSON *v = params_get(p, key);
-    double c[3];
+    double c[3] = {0, 0, 0};
     if (!v) {
         *out = def;
         return PTPB_OK;
