@@ -223,7 +223,8 @@ static void test_parts(int quick)
     int runs = 8;
     snprintf(integ, sizeof integ,
              "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 2, \"iterations\": 8,"
-             " \"photons_per_iteration\": %d, \"spp_per_iteration\": 8, \"radius\": 0.01, \"surface_radius\": 0.03}",
+             " \"photons_per_iteration\": %d, \"spp_per_iteration\": 8, \"radius\": 0.01, \"surface_radius\": 0.03,"
+             " \"time_bandwidth\": 0}",
              quick ? 4000 : 8000);
     snprintf(json, sizeof json, parts_fmt, integ, 1);
     ptpb_scene *sb = phys_load(json, NULL, 0);
