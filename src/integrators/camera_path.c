@@ -71,7 +71,14 @@ static void nee_direct(const struct cam *c, const struct nee_vertex *x, double o
         camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
 }
 
-static void trace_camera(const struct cam *c, double u, double v)
+/* The first medium segment of a camera path when it was gathered ahead, with the
+ * neighbouring pixels' (sample_batch): trace_camera then skips its query. */
+struct first_segment {
+    int done;
+    double flight; /* the free flight drawn for it (short camera rays) */
+};
+
+static void trace_camera(const struct cam *c, double u, double v, const struct first_segment *first)
 {
     const struct ptpb_scene *s = c->s;
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
@@ -91,13 +98,17 @@ static void trace_camera(const struct cam *c, double u, double v)
             const struct medium *m = &s->media[reg.medium];
             rgb tr = medium_transmittance(m, t_hit);
             if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
-                struct segment g = {c, m, w, beta, opl, reg.eta, c->short_rays};
-                const beam_visit_fn visit = c->kernel->visit;
-                double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
-                double flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
-                struct beam_query q = {o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events,
-                                       c->kernel->query};
-                beam_bvh_query(c->bvh, &q, visit, &g);
+                double flight;
+                if (guard == 0 && first && first->done) {
+                    flight = first->flight;
+                } else {
+                    struct segment g = {c, m, w, beta, opl, reg.eta, c->short_rays};
+                    double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
+                    flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
+                    struct beam_query q = {o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events,
+                                           c->kernel->query};
+                    beam_bvh_query(c->bvh, &q, c->kernel->visit, &g);
+                }
                 if (c->short_rays) {
                     /* the flight ended in the medium: the path ends; else the surface is
                      * reached with probability avg(Tr) */
@@ -155,18 +166,61 @@ static void trace_camera(const struct cam *c, double u, double v)
     }
 }
 
-/* One camera sample of pixel (px, py) against the current beams (render_samples). */
-static void sample(const void *user, int px, int py, rng *r, double u, double v)
+/* The first segment's query of a camera sample, exactly as trace_camera would make it
+ * (guard 0: the camera's region, opl 0, no events; the flight drawn first); 0 if that
+ * segment gathers nothing. */
+static int first_query(const struct cam *c, double u, double v, struct segment *g, struct beam_query *q,
+                       double *flight)
 {
-    struct cam c = *(const struct cam *)user;
-    c.px = px;
-    c.py = py;
-    c.r = r;
-    trace_camera(&c, u, v);
+    const struct ptpb_scene *s = c->s;
+    int medium = s->camera.medium;
+    if (medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1)
+        return 0;
+    const struct medium *m = &s->media[medium];
+    if (!(rgb_max(m->sigma_s) > 0))
+        return 0;
+    vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
+    struct hit h;
+    int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
+    double t_hit = hit ? h.t : INFINITY, eta = region_medium_eta(s, medium);
+    *g = (struct segment){c, m, w, rgb_gray(1.0), 0.0, eta, c->short_rays};
+    double s_max = fmin(t_hit, (c->camera_opl_max - 0.0) / eta);
+    *flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
+    *q = (struct beam_query){o, w, fmin(s_max, *flight), medium, c->max_bounces - 1, c->kernel->query};
+    return 1;
+}
+
+/* Sample k of up to 4 neighbouring pixels (render_samples_batch): their first segments
+ * walk the BVH together (beam_bvh_query_batch: each sees the hits, in the order, of its
+ * own query), then each path goes on alone. The same film as one sample at a time. */
+static void sample_batch(const void *user, int n, const int *px, const int *py, rng *r, const double *u,
+                         const double *v)
+{
+    struct cam c[BEAM_BATCH];
+    struct segment g[BEAM_BATCH];
+    struct beam_query q[BEAM_BATCH];
+    struct first_segment f[BEAM_BATCH];
+    void *ctx[BEAM_BATCH];
+    int nq = 0;
+    for (int i = 0; i < n; i++) {
+        c[i] = *(const struct cam *)user;
+        c[i].px = px[i];
+        c[i].py = py[i];
+        c[i].r = &r[i];
+        f[i].done = first_query(&c[i], u[i], v[i], &g[nq], &q[nq], &f[i].flight);
+        if (f[i].done) {
+            ctx[nq] = &g[nq];
+            nq++;
+        }
+    }
+    if (nq)
+        beam_bvh_query_batch(c[0].bvh, q, nq, c[0].kernel->visit, ctx);
+    for (int i = 0; i < n; i++)
+        trace_camera(&c[i], u[i], v[i], &f[i]);
 }
 
 /* Camera samples k0 .. k1 of every pixel against the current beams. Returns 1 if stopped. */
 int camera_path_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1)
 {
-    return render_samples(ctx, base->film, k0, k1, sample, base, NULL, NULL);
+    return render_samples_batch(ctx, base->film, k0, k1, sample_batch, base, NULL, NULL);
 }

@@ -215,6 +215,7 @@ struct sample_pass {
     struct ptpb_film *film;
     int k0, k1;
     render_sample_fn fn;
+    render_batch_fn batch;
     const void *user;
 };
 
@@ -236,6 +237,42 @@ static void sample_tile(void *user, int x0, int y0, int x1, int y1)
 int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
                    const void *user, struct progress *prog, double *done)
 {
-    struct sample_pass p = {film, k0, k1, fn, user};
+    struct sample_pass p = {film, k0, k1, fn, NULL, user};
     return render_tiles(ctx, film->width, film->height, sample_tile, &p, prog, done, k1 - k0);
+}
+
+/* The tile in 2 x 2 quads; each pixel's streams and sample count as in sample_tile. */
+static void batch_tile(void *user, int x0, int y0, int x1, int y1)
+{
+    const struct sample_pass *p = user;
+    for (int qy = y0; qy < y1; qy += 2)
+        for (int qx = x0; qx < x1; qx += 2) {
+            int px[4], py[4], n = 0;
+            for (int dy = 0; dy < 2 && qy + dy < y1; dy++)
+                for (int dx = 0; dx < 2 && qx + dx < x1; dx++) {
+                    px[n] = qx + dx;
+                    py[n] = qy + dy;
+                    n++;
+                }
+            for (int k = p->k0; k < p->k1; k++) {
+                rng r[4];
+                double u[4], v[4];
+                for (int i = 0; i < n; i++) {
+                    uint64_t pix = (uint64_t)py[i] * p->film->width + px[i];
+                    r[i] = rng_make(p->film->seed, pix, (uint64_t)k);
+                    u[i] = rng_uniform(&r[i]);
+                    v[i] = rng_uniform(&r[i]);
+                }
+                p->batch(p->user, n, px, py, r, u, v);
+            }
+            for (int i = 0; i < n; i++)
+                p->film->samples[(size_t)py[i] * p->film->width + px[i]] += (uint32_t)(p->k1 - p->k0);
+        }
+}
+
+int render_samples_batch(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_batch_fn fn,
+                         const void *user, struct progress *prog, double *done)
+{
+    struct sample_pass p = {film, k0, k1, NULL, fn, user};
+    return render_tiles(ctx, film->width, film->height, batch_tile, &p, prog, done, k1 - k0);
 }
