@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <sys/resource.h>
 
+#include <cjson/cJSON.h>
+
 #include "film/film.h"
 #include "integrators/integrator.h"
 #include "photons/beam_bvh.h"
@@ -100,13 +102,21 @@ int main(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     double peak = ru.ru_maxrss / 1024.0;
     /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it) */
-    struct photon_settings ps = {100000, s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, 1, 20.15, 0};
+    /* the scene's own light paths, R and T_1 (the renderer ends light paths at t_max + T_1) */
+    const cJSON *ij = s->integrator.json;
+    int paths = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "photons_per_iteration")) > 0
+                    ? (int)cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "photons_per_iteration"))
+                    : 10000;
+    double radius = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "radius"));
+    double T1 = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "time_bandwidth"));
+    struct photon_settings ps = {paths, s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, 1,
+                                 s->transient.t_max_ns + (T1 > 0 ? T1 : 0.0), 0};
     struct photon_tracer pt;
     photon_tracer_init(&pt, s, &ps);
     photon_tracer_run(&pt, s, 0, 2);
     struct beam_bvh bvh;
     beam_bvh_init(&bvh);
-    beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, 0.05, 2);
+    beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, radius > 0 ? radius : 0.05, 2);
     double film_mb = ((double)w * h * bins * 3 * sizeof(float) + (double)w * h * 3 * sizeof(double)) / 1048576.0;
     double beams_mb = pt.beams.n * sizeof(struct beam) / 1048576.0, bvh_mb = beam_bvh_bytes(&bvh) / 1048576.0;
     printf("peer memory: peak resident %.1f MiB; film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces, capacity) = "

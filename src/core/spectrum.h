@@ -23,11 +23,9 @@ static inline rgb rgb_exp_neg(rgb a, double d)
     }
     return rgb_make(exp(-a.r * d), exp(-a.g * d), exp(-a.b * d));
 }
-static inline double rgb_max(rgb a)
-{
-    double m = a.r > a.g ? a.r : a.g;
-    return m > a.b || m != m ? m : a.b;
-}
+/* fmax without the libm call: the larger of a and b, the other where one is a NaN */
+static inline double spectrum_fmax(double a, double b) { return a > b || b != b ? a : b; }
+static inline double rgb_max(rgb a) { return spectrum_fmax(a.r, spectrum_fmax(a.g, a.b)); }
 static inline double rgb_avg(rgb a) { return (a.r + a.g + a.b) * (1.0 / 3.0); }
 static inline double rgb_luminance(rgb a) { return 0.2126 * a.r + 0.7152 * a.g + 0.0722 * a.b; }
 static inline int rgb_is_black(rgb a) { return a.r == 0 && a.g == 0 && a.b == 0; }

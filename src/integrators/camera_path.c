@@ -71,6 +71,21 @@ static void nee_direct(const struct cam *c, const struct nee_vertex *x, double o
         camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
 }
 
+/* The beam query of a camera segment in region reg (a scattering medium) from o along w,
+ * the path having throughput beta, optical path opl (metres) and `events` events, and the
+ * surface at t_hit: up to the window's reach and, for short rays, to a free flight drawn
+ * here (returned; INFINITY for long rays). */
+static double segment_query(const struct cam *c, struct region reg, vec3 o, vec3 w, rgb beta, double opl,
+                            int events, double t_hit, struct segment *g, struct beam_query *q)
+{
+    const struct medium *m = &c->s->media[reg.medium];
+    *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays};
+    double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
+    double flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
+    *q = (struct beam_query){o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events, c->kernel->query};
+    return flight;
+}
+
 /* The first medium segment of a camera path when it was gathered ahead, with the
  * neighbouring pixels' (sample_batch): trace_camera then skips its query. */
 struct first_segment {
@@ -102,11 +117,9 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
                 if (guard == 0 && first && first->done) {
                     flight = first->flight;
                 } else {
-                    struct segment g = {c, m, w, beta, opl, reg.eta, c->short_rays};
-                    double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
-                    flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
-                    struct beam_query q = {o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events,
-                                           c->kernel->query};
+                    struct segment g;
+                    struct beam_query q;
+                    flight = segment_query(c, reg, o, w, beta, opl, events, t_hit, &g, &q);
                     beam_bvh_query(c->bvh, &q, c->kernel->visit, &g);
                 }
                 if (c->short_rays) {
@@ -173,20 +186,14 @@ static int first_query(const struct cam *c, double u, double v, struct segment *
                        double *flight)
 {
     const struct ptpb_scene *s = c->s;
-    int medium = s->camera.medium;
-    if (medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1)
-        return 0;
-    const struct medium *m = &s->media[medium];
-    if (!(rgb_max(m->sigma_s) > 0))
+    struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
+    if (reg.medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1 ||
+        !(rgb_max(s->media[reg.medium].sigma_s) > 0))
         return 0;
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
     struct hit h;
     int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
-    double t_hit = hit ? h.t : INFINITY, eta = region_medium_eta(s, medium);
-    *g = (struct segment){c, m, w, rgb_gray(1.0), 0.0, eta, c->short_rays};
-    double s_max = fmin(t_hit, (c->camera_opl_max - 0.0) / eta);
-    *flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
-    *q = (struct beam_query){o, w, fmin(s_max, *flight), medium, c->max_bounces - 1, c->kernel->query};
+    *flight = segment_query(c, reg, o, w, rgb_gray(1.0), 0.0, 0, hit ? h.t : INFINITY, g, q);
     return 1;
 }
 
