@@ -1,6 +1,8 @@
 /* physics_util.c - see physics_util.h. */
 #include "physics_util.h"
 
+#include "check.h"
+
 #include "core/units.h"
 #include "film/film.h"
 #include "film/temporal.h"
@@ -250,4 +252,42 @@ void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out)
             f->samples[py * cam->width + px] = 1;
         }
     film_to_cells(f, out);
+}
+
+void phys_compare_runs(const char *what, const struct phys_stats *a, const struct phys_stats *b, double allow)
+{
+    int np = a->w * a->h, T = a->bins;
+    size_t n = (size_t)np * T * 3;
+    int *gp = malloc(n * sizeof *gp), *gb = malloc(n * sizeof *gb), *gt = malloc(n * sizeof *gt);
+    for (int p = 0; p < np; p++)
+        for (int j = 0; j < T; j++)
+            for (int c = 0; c < 3; c++) {
+                size_t i = ((size_t)p * T + j) * 3 + c;
+                gp[i] = p * 3 + c;
+                gb[i] = j * 3 + c;
+                gt[i] = 0;
+            }
+    const struct {
+        const char *name;
+        const int *g;
+        int n;
+    } sets[3] = {{"per pixel", gp, np * 3}, {"per time bin", gb, T * 3}, {"total", gt, 1}};
+    for (int k = 0; k < 3; k++) {
+        int m = sets[k].n;
+        double *ma = malloc(m * 8 * 5), *sa = ma + m, *mb = sa + m, *sb = mb + m, *q = sb + m;
+        phys_group_stats(a, sets[k].g, m, ma, sa);
+        phys_group_stats(b, sets[k].g, m, mb, sb);
+        for (int i = 0; i < m; i++) {
+            sa[i] = sqrt(sa[i] * sa[i] + sb[i] * sb[i]);
+            q[i] = allow * mb[i];
+        }
+        char name[256];
+        snprintf(name, sizeof name, "%s: %s", what, sets[k].name);
+        if (k == 2)
+            printf("%s: a %.6g, b %.6g: %+.2f%% +- %.2f%%\n", name, ma[0], mb[0],
+                   100 * (ma[0] / mb[0] - 1), 100 * sa[0] / mb[0]);
+        CHECK(phys_compare(name, ma, sa, mb, q, m, 5.0, NULL) == 0);
+        free(ma);
+    }
+    free(gp), free(gb), free(gt);
 }

@@ -31,6 +31,12 @@ void phys_group_stats(const struct phys_stats *s, const int *group, int n_groups
 int phys_compare(const char *what, const double *mean, const double *se, const double *ref,
                  const double *qerr, int n, double z_max, double *chi2);
 
+/* Two estimators of one scene, from independent runs: per pixel (over time) and per bin
+ * (over pixels) sums, per channel, and the total, each within 5 standard errors of the
+ * difference plus the fraction allow of b's value (a kernel's bias); CHECKs each set and
+ * prints the totals. */
+void phys_compare_runs(const char *what, const struct phys_stats *a, const struct phys_stats *b, double allow);
+
 /* Closed-form single scattering from the scene's first (point) light in its first
  * (infinite, homogeneous) medium seen by the camera (which must sit in it), as a film
  * (same layout as ptpb_film_data, values in double): for each camera ray

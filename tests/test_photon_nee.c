@@ -175,47 +175,6 @@ static const char *parts_fmt =
     " \"renderer\": {\"spp\": %d},"
     " \"transient\": {\"t_min\": 0, \"t_max\": 40, \"bins\": 20}}";
 
-/* Per pixel (over time) and per bin (over pixels) sums of a and b, per channel, compared
- * within 5 standard errors of the difference plus the fraction allow of b's value (the
- * kernels' bias); and the totals. */
-static void compare_parts(const char *what, const struct phys_stats *a, const struct phys_stats *b, double allow)
-{
-    int np = a->w * a->h, T = a->bins;
-    size_t n = (size_t)np * T * 3;
-    int *gp = malloc(n * sizeof *gp), *gb = malloc(n * sizeof *gb), *gt = malloc(n * sizeof *gt);
-    for (int p = 0; p < np; p++)
-        for (int j = 0; j < T; j++)
-            for (int c = 0; c < 3; c++) {
-                size_t i = ((size_t)p * T + j) * 3 + c;
-                gp[i] = p * 3 + c;
-                gb[i] = j * 3 + c;
-                gt[i] = 0;
-            }
-    const struct {
-        const char *name;
-        const int *g;
-        int n;
-    } sets[3] = {{"per pixel", gp, np * 3}, {"per time bin", gb, T * 3}, {"total", gt, 1}};
-    for (int k = 0; k < 3; k++) {
-        int m = sets[k].n;
-        double *ma = malloc(m * 8 * 5), *sa = ma + m, *mb = sa + m, *sb = mb + m, *q = sb + m;
-        phys_group_stats(a, sets[k].g, m, ma, sa);
-        phys_group_stats(b, sets[k].g, m, mb, sb);
-        for (int i = 0; i < m; i++) {
-            sa[i] = sqrt(sa[i] * sa[i] + sb[i] * sb[i]);
-            q[i] = allow * mb[i];
-        }
-        char name[256];
-        snprintf(name, sizeof name, "%s: %s", what, sets[k].name);
-        if (k == 2)
-            printf("%s: photon method %.6g, path tracer %.6g: %+.2f%% +- %.2f%%\n", name, ma[0], mb[0],
-                   100 * (ma[0] / mb[0] - 1), 100 * sa[0] / mb[0]);
-        CHECK(phys_compare(name, ma, sa, mb, q, m, 5.0, NULL) == 0);
-        free(ma);
-    }
-    free(gp), free(gb), free(gt);
-}
-
 /* quick: half the light paths per iteration, the same tolerances */
 static void test_parts(int quick)
 {
@@ -239,9 +198,11 @@ static void test_parts(int quick)
     double t2 = render_now_seconds();
     char what[200];
     snprintf(what, sizeof what,
-             "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons (%.1f s and %.1f s)", t1 - t0,
+             "plane in fog, point light, 2 bounces, beams 1D + NEE + surface photons"
+             " (a: photon method %.1f s, b: path tracer %.1f s)",
+             t1 - t0,
              t2 - t1);
-    compare_parts(what, &a, &b, 0.01);
+    phys_compare_runs(what, &a, &b, 0.01);
     phys_stats_free(&a);
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
@@ -287,9 +248,11 @@ static void test_lights(void)
     double t2 = render_now_seconds();
     char what[200];
     snprintf(what, sizeof what,
-             "plane, area and spot lights, 1 bounce, NEE without MIS vs the path tracer (%.1f s and %.1f s)", t1 - t0,
+             "plane, area and spot lights, 1 bounce, NEE without MIS vs the path tracer"
+             " (a: photon method %.1f s, b: path tracer %.1f s)",
+             t1 - t0,
              t2 - t1);
-    compare_parts(what, &a, &b, 0.0);
+    phys_compare_runs(what, &a, &b, 0.0);
     phys_stats_free(&a);
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
