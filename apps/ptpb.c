@@ -6,8 +6,10 @@
  *   ptpb help [CMD], ptpb --help, ptpb --version
  *
  * Exit codes: 0 success (also after Ctrl-C: the partial result is written), 1 render or
- * output failure (I/O, library), 2 bad command line, scene that does not load, or a film
- * above the memory limit, 130 a second Ctrl-C (immediate exit).
+ * output failure (I/O: an existing scene file that cannot be read, an output that cannot
+ * be written; library), 2 bad input: bad command line, scene that does not load (or does
+ * not exist), a film above the memory limit or a render that overflowed, 130 a second
+ * Ctrl-C (immediate exit).
  * Options take their value as the next argument or after '=' (--threads=4); "--" ends
  * the options. A bad option prints one line naming it and what was expected, then a
  * pointer to the subcommand's --help. */
@@ -74,11 +76,11 @@ static const char usage_render[] =
     "  --set KEY.PATH=VALUE  override a scene setting before it is read, e.g.\n"
     "                        --set renderer.spp=64 --set transient.t_max=20; VALUE is\n"
     "                        parsed as JSON, else taken as a string; may be repeated\n"
-    "  --threads N           worker threads, N >= 1 (default: the scene's renderer.threads,\n"
-    "                        else all cores); the image does not depend on N\n"
+    "  --threads N           worker threads, 1 <= N <= 1024 (default: the scene's\n"
+    "                        renderer.threads, else all cores); the image does not depend on N\n"
     "  --seed N              random seed, an integer 0 .. 2^64-1 (default: renderer.seed)\n"
-    "  --exposure EV         exposure of the PNGs in stops (EV), added to the automatic\n"
-    "                        exposure: scale x 2^EV (default 0)\n"
+    "  --exposure EV         exposure of the PNGs in stops (EV), -64 <= EV <= 64, added to\n"
+    "                        the automatic exposure: scale x 2^EV (default 0)\n"
     "  --no-auto-exposure    no automatic exposure: PNG = sRGB(2^EV x radiance)\n"
     "                        (default: the 99.5th percentile of the non-zero pixels maps to 1)\n"
     "  --frames-every K      write every K-th time bin into frames/, K >= 0 (default 1;\n"
@@ -249,6 +251,15 @@ static int take_int(const char *name, const char *v, long min, int *out)
     return 0;
 }
 
+static int take_threads(struct cli *c, const char *v)
+{
+    long x;
+    if (!parse_long(v, 1, &x) || x > PTPB_THREADS_MAX)
+        return usage_error("--threads: expected an integer in [1, %d], got '%s'", PTPB_THREADS_MAX, v);
+    c->threads = (int)x;
+    return 0;
+}
+
 static int take_seed(struct cli *c, const char *v)
 {
     if (!parse_u64(v, &c->seed))
@@ -259,8 +270,9 @@ static int take_seed(struct cli *c, const char *v)
 
 static int take_exposure(struct cli *c, const char *v)
 {
-    if (!parse_double(v, &c->exposure_ev))
-        return usage_error("%s: expected a number of stops (EV), got '%s'", "--exposure", v);
+    if (!parse_double(v, &c->exposure_ev) || fabs(c->exposure_ev) > PTPB_EXPOSURE_EV_MAX)
+        return usage_error("%s: expected a number of stops (EV) in [-%g, %g], got '%s'", "--exposure",
+                           PTPB_EXPOSURE_EV_MAX, PTPB_EXPOSURE_EV_MAX, v);
     return 0;
 }
 
@@ -306,7 +318,7 @@ static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
     switch (k) {
     case 0: return take_output(c, v);
     case 1: return take_set(c, v);
-    case 2: return take_int("--threads", v, 1, &c->threads);
+    case 2: return take_threads(c, v);
     case 3: return take_seed(c, v);
     case 4: return take_exposure(c, v);
     case 5: return take_int("--frames-every", v, 0, &c->frames_every);
@@ -451,12 +463,31 @@ static char *join_command_line(int argc, char **argv)
     return s;
 }
 
+/* A scene that does not load: 2 for bad input (syntax, meaning, arguments, a film above
+ * the memory limit, a scene path that names no file), 1 when an existing file could not
+ * be read (I/O) or the library failed. */
+static int load_status_exit(ptpb_status st, const char *path)
+{
+    struct stat sb;
+    switch (st) {
+    case PTPB_OK: return 0;
+    case PTPB_ERR_SYNTAX:
+    case PTPB_ERR_SCENE:
+    case PTPB_ERR_ARGUMENT:
+    case PTPB_ERR_MEMORY: return EXIT_USAGE;
+    case PTPB_ERR_IO: return stat(path, &sb) != 0 && (errno == ENOENT || errno == ENOTDIR) ? EXIT_USAGE : 1;
+    case PTPB_ERR_INTERNAL: return 1;
+    }
+    return 1;
+}
+
 static int load_scene(const struct cli *c, ptpb_scene **scene)
 {
     ptpb_error_clear();
-    if (ptpb_scene_load(c->scene, c->sets, c->n_sets, stderr, scene) != PTPB_OK) {
+    ptpb_status st = ptpb_scene_load(c->scene, c->sets, c->n_sets, stderr, scene);
+    if (st != PTPB_OK) {
         library_error(c->scene);
-        return EXIT_USAGE;
+        return load_status_exit(st, c->scene);
     }
     return 0;
 }

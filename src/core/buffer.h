@@ -5,19 +5,26 @@
 
 #include <stdlib.h>
 
+#include "core/checked.h"
+
 /* Grow *p (an array of *cap elements of elem bytes) to hold at least need elements: to
  * 1.5 times its capacity, at least need and at least min_cap; a block that is big enough
- * is kept. Returns 0, with the block unchanged, if out of memory. */
+ * is kept. Returns 0, with the block unchanged, if out of memory or if the byte count
+ * overflows size_t (core/checked.h). */
 static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem, size_t min_cap)
 {
     if (need <= *cap)
         return 1;
-    size_t c = *cap + *cap / 2;
+    size_t c, bytes;
+    if (!size_add_ok(*cap, *cap / 2, &c))
+        c = need;
     if (c < min_cap)
         c = min_cap;
     if (c < need)
         c = need;
-    void *q = realloc(*p, c * elem);
+    if (!size_mul_ok(c, elem, &bytes) && !size_mul_ok(c = need, elem, &bytes))
+        return 0; /* the size overflows: as out of memory */
+    void *q = realloc(*p, bytes);
     if (!q)
         return 0;
     *p = q;

@@ -5,7 +5,10 @@
  * reported once through error_set as "file: path.key: expected <what>, got <value>", the
  * value printed compactly (numbers that cJSON turned into inf print as inf) and cut to
  * about 60 characters. params_warn_unused then names every member nobody read.
- * Invariant: only the first 64 members are tracked; later ones are never reported. */
+ * A member counts as read when its key was looked up (the parsers' keys are literals, so
+ * the list of keys read is bounded by the code, not by the input); any number of members is
+ * checked, duplicates are found by sorting the names (O(n log n)), and the warnings are
+ * capped at PARAMS_WARN_MAX per object. */
 #include "core/params.h"
 
 #include <limits.h>
@@ -108,7 +111,41 @@ void params_init(struct params *p, const cJSON *obj, const char *file, const cha
     p->obj = obj;
     p->file = file ? file : "";
     snprintf(p->path, sizeof p->path, "%s", path ? path : "");
-    p->used = 0;
+    p->n_read = 0;
+}
+
+static void mark_read(struct params *p, const char *key)
+{
+    for (int i = 0; i < p->n_read && i < PARAMS_READ_MAX; i++)
+        if (p->read[i] == key || strcmp(p->read[i], key) == 0)
+            return;
+    if (p->n_read < PARAMS_READ_MAX)
+        p->read[p->n_read++] = key;
+    else
+        p->n_read = PARAMS_READ_MAX + 1; /* overflowed: params_warn_unused stays silent */
+}
+
+static int was_read(const struct params *p, const char *key)
+{
+    for (int i = 0; i < p->n_read && i < PARAMS_READ_MAX; i++)
+        if (strcmp(p->read[i], key) == 0)
+            return 1;
+    return 0;
+}
+
+const char *params_show_key(const char *key, char *buf, size_t size)
+{
+    size_t i = 0, o = 0;
+    if (!size)
+        return "";
+    for (; key && key[i] && i < PARAMS_KEY_SHOW && o + 1 < size; i++) {
+        unsigned char ch = (unsigned char)key[i];
+        buf[o++] = ch < 0x20 || ch == 0x7f ? '?' : (char)ch;
+    }
+    if (key && key[i] && o + 4 <= size)
+        memcpy(buf + o, "...", 3), o += 3;
+    buf[o] = 0;
+    return buf;
 }
 
 ptpb_status params_error(const struct params *p, const char *key, const char *fmt, ...)
@@ -149,8 +186,8 @@ const cJSON *params_get(struct params *p, const char *key)
 {
     int i;
     const cJSON *v = find(p, key, &i);
-    if (v && i < 64)
-        p->used |= 1ull << i;
+    if (v)
+        mark_read(p, key);
     return v;
 }
 
@@ -291,27 +328,67 @@ ptpb_status params_vec3(struct params *p, const char *key, vec3 def, vec3 *out)
     return PTPB_OK;
 }
 
-static int seen_before(const cJSON *first, const cJSON *member)
+struct member {
+    const char *name;
+    int index;
+};
+
+static int by_name(const void *a, const void *b)
 {
-    for (const cJSON *c = first; c != member; c = c->next)
-        if (c->string && strcmp(c->string, member->string) == 0)
-            return 1;
-    return 0;
+    const struct member *x = a, *y = b;
+    int c = strcmp(x->name, y->name);
+    return c ? c : (x->index > y->index) - (x->index < y->index);
+}
+
+/* dup[i] = 1 for every member i whose key an earlier member has; NULL if out of memory. */
+static unsigned char *find_duplicates(const cJSON *obj, int n)
+{
+    struct member *m = malloc((size_t)(n ? n : 1) * sizeof *m);
+    unsigned char *dup = calloc((size_t)(n ? n : 1), 1);
+    if (!m || !dup) {
+        free(m);
+        free(dup);
+        return NULL;
+    }
+    int i = 0;
+    for (const cJSON *c = obj->child; c && i < n; c = c->next, i++)
+        m[i].name = c->string ? c->string : "", m[i].index = i;
+    qsort(m, (size_t)i, sizeof *m, by_name);
+    for (int k = 1; k < i; k++)
+        if (strcmp(m[k].name, m[k - 1].name) == 0)
+            dup[m[k].index] = 1;
+    free(m);
+    return dup;
 }
 
 void params_warn_unused(const struct params *p)
 {
-    int i = 0;
-    if (!cJSON_IsObject(p->obj))
+    int n = 0, shown = 0, more = 0, i = 0;
+    if (!cJSON_IsObject(p->obj) || p->n_read > PARAMS_READ_MAX)
         return;
-    for (const cJSON *c = p->obj->child; c && i < 64; c = c->next, i++) {
+    for (const cJSON *c = p->obj->child; c && n < INT_MAX; c = c->next)
+        n++;
+    unsigned char *dup = find_duplicates(p->obj, n);
+    for (const cJSON *c = p->obj->child; c && i < n; c = c->next, i++) {
         const char *name = c->string ? c->string : "";
-        const char *what = seen_before(p->obj->child, c) ? "duplicate key" : "unknown key";
-        if (!seen_before(p->obj->child, c) && (p->used >> i & 1))
+        int is_dup = dup && dup[i];
+        if (!is_dup && was_read(p, name))
             continue;
+        if (shown == PARAMS_WARN_MAX) {
+            more++;
+            continue;
+        }
+        char key[PARAMS_KEY_SHOW + 4];
+        const char *what = is_dup ? "duplicate key" : "unknown key";
+        params_show_key(name, key, sizeof key);
         if (p->path[0])
-            warn("%s: %s: %s \"%s\" (ignored)", p->file, p->path, what, name);
+            warn("%s: %s: %s \"%s\" (ignored)", p->file, p->path, what, key);
         else
-            warn("%s: %s \"%s\" at the top level (ignored)", p->file, what, name);
+            warn("%s: %s \"%s\" at the top level (ignored)", p->file, what, key);
+        shown++;
     }
+    if (more)
+        warn("%s: %s%s%d more unknown or duplicate keys (ignored)", p->file, p->path, p->path[0] ? ": " : "",
+             more);
+    free(dup);
 }

@@ -3,10 +3,18 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 static _Thread_local char message[2048];
 static _Thread_local int pending;
 static FILE *warn_stream;
+
+/* printf writes a NaN with its sign bit as "-nan"; messages say "nan" (issue 14). */
+static void drop_nan_sign(char *s)
+{
+    for (char *p = s; (p = strstr(p, "-nan")) != NULL;)
+        memmove(p, p + 1, strlen(p + 1) + 1);
+}
 
 ptpb_status error_set(ptpb_status status, const char *fmt, ...)
 {
@@ -16,6 +24,7 @@ ptpb_status error_set(ptpb_status status, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(message, sizeof message, fmt, ap);
     va_end(ap);
+    drop_nan_sign(message);
     pending = 1;
     return status;
 }
@@ -35,10 +44,11 @@ void warn_set_stream(FILE *stream) { warn_stream = stream; }
 void warn(const char *fmt, ...)
 {
     FILE *f = warn_stream ? warn_stream : stderr;
+    char text[2048];
     va_list ap;
     va_start(ap, fmt);
-    fputs("ptpb: warning: ", f);
-    vfprintf(f, fmt, ap);
-    fputc('\n', f);
+    vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
+    drop_nan_sign(text);
+    fprintf(f, "ptpb: warning: %s\n", text);
 }

@@ -3,17 +3,30 @@
 #include "film/film.h"
 
 #include <assert.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "core/checked.h"
 #include "core/status.h"
 #include "lights/light.h"
 
+/* Element counts of the three blocks; 0 if a size overflows size_t (or is not positive). */
+static int film_counts(int width, int height, int bins, size_t *px, size_t *cube)
+{
+    return width > 0 && height > 0 && bins > 0 && size_mul_ok((size_t)width, (size_t)height, px) &&
+           size_mul3_ok(*px, (size_t)bins, 3, cube);
+}
+
 size_t film_bytes(int width, int height, int bins)
 {
-    size_t px = (size_t)width * (size_t)height;
-    return px * (size_t)bins * 3 * sizeof(float) + px * 3 * sizeof(double) + px * sizeof(uint32_t);
+    size_t px, cube, a, b, c, ab, total;
+    if (!film_counts(width, height, bins, &px, &cube) || !size_mul_ok(cube, sizeof(float), &a) ||
+        !size_mul3_ok(px, 3, sizeof(double), &b) || !size_mul_ok(px, sizeof(uint32_t), &c) ||
+        !size_add_ok(a, b, &ab) || !size_add_ok(ab, c, &total))
+        return SIZE_MAX;
+    return total;
 }
 
 ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out)
@@ -29,8 +42,14 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
     f->t_max_ns = ts->enabled ? ts->t_max_ns : INFINITY;
     f->bin_ns = ts->enabled ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : INFINITY;
     f->unwarp = ts->unwarp;
-    size_t px = (size_t)width * (size_t)height;
-    f->data = calloc(px * (size_t)f->bins * 3, sizeof(float));
+    size_t px, cube;
+    if (!film_counts(width, height, f->bins, &px, &cube) || film_bytes(width, height, f->bins) == SIZE_MAX) {
+        int bins = f->bins;
+        ptpb_film_destroy(f);
+        return error_set(PTPB_ERR_MEMORY, "a %d x %d x %d film does not fit in memory (its size overflows)", width,
+                         height, bins);
+    }
+    f->data = calloc(cube, sizeof(float));
     f->steady = calloc(px * 3, sizeof(double));
     f->samples = calloc(px, sizeof(uint32_t));
     if (!f->data || !f->steady || !f->samples) {
@@ -99,11 +118,8 @@ static double normal_cdf(double x) { return 0.5 * erfc(-x * 0.707106781186547524
 static void deposit_gaussian(struct ptpb_film *f, float *bins, double c, double sigma, rgb v)
 {
     double lo = c - 8.0 * sigma, hi = c + 8.0 * sigma;
-    int j0 = (int)floor((lo - f->t_min_ns) / f->bin_ns), j1 = (int)floor((hi - f->t_min_ns) / f->bin_ns);
-    if (j0 < 0)
-        j0 = 0;
-    if (j1 > f->bins - 1)
-        j1 = f->bins - 1;
+    int j0 = film_bin_floor((lo - f->t_min_ns) / f->bin_ns, 0, f->bins);
+    int j1 = film_bin_floor((hi - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);
     double prev = normal_cdf((f->t_min_ns + j0 * f->bin_ns - c) / sigma);
     for (int j = j0; j <= j1; j++) {
         double next = normal_cdf((f->t_min_ns + (j + 1) * f->bin_ns - c) / sigma);
@@ -116,8 +132,7 @@ static void deposit_gaussian(struct ptpb_film *f, float *bins, double c, double 
 /* Source switched on at `on`: bin j gets the duration of [on, inf) inside it. */
 static void deposit_continuous(struct ptpb_film *f, float *bins, double on, rgb v)
 {
-    double x = (on - f->t_min_ns) / f->bin_ns;
-    int j0 = x <= 0 ? 0 : (int)floor(x);
+    int j0 = film_bin_floor((on - f->t_min_ns) / f->bin_ns, 0, f->bins);
     for (int j = j0; j < f->bins; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         double covered = b - fmax(a, on);
@@ -188,8 +203,7 @@ static double covered_integral(double x, double a, double b)
 /* Continuous source switched on at an arrival time uniform in [lo, hi]. */
 static void box_continuous(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
 {
-    double x = (lo - f->t_min_ns) / f->bin_ns;
-    int j0 = x <= 0 ? 0 : (int)floor(x);
+    int j0 = film_bin_floor((lo - f->t_min_ns) / f->bin_ns, 0, f->bins);
     for (int j = j0; j < f->bins; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         double w = (covered_integral(hi, a, b) - covered_integral(lo, a, b)) / (hi - lo);
@@ -204,10 +218,8 @@ static double normal_cdf_integral(double x) { return x * normal_cdf(x) + 0.39894
 /* Gaussian pulse (sigma) whose centre is uniform in [lo, hi]. */
 static void box_gaussian(struct ptpb_film *f, float *bins, double lo, double hi, double sigma, rgb v)
 {
-    int j0 = (int)floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns);
-    int j1 = (int)floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns);
-    j0 = j0 < 0 ? 0 : j0;
-    j1 = j1 > f->bins - 1 ? f->bins - 1 : j1;
+    int j0 = film_bin_floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns, 0, f->bins);
+    int j1 = film_bin_floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);
     for (int j = j0; j <= j1; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         /* (1/(hi-lo)) int_lo^hi [Phi((b - c)/s) - Phi((a - c)/s)] dc */
@@ -266,6 +278,22 @@ void film_finish(struct ptpb_film *f)
     }
     f->in_window_fraction = sum_steady > 0 ? sum_bins / sum_steady : 0.0;
     f->finished = 1;
+}
+
+size_t film_count_nonfinite(const struct ptpb_film *f, size_t *first_pixel, int *first_bin)
+{
+    size_t px = (size_t)f->width * f->height, per = (size_t)f->bins * 3, n = 0;
+    *first_pixel = 0, *first_bin = -1;
+    for (size_t i = 0; i < px; i++) {
+        const float *b = f->data + i * per;
+        for (size_t k = 0; k < per; k++)
+            if (!isfinite(b[k]) && n++ == 0)
+                *first_pixel = i, *first_bin = (int)(k / 3);
+        for (int c = 0; c < 3; c++)
+            if (!(fabs(f->steady[3 * i + c]) <= FLT_MAX) && n++ == 0)
+                *first_pixel = i, *first_bin = -1;
+    }
+    return n;
 }
 
 void ptpb_film_dims(const struct ptpb_film *f, int *width, int *height, int *bins)

@@ -57,7 +57,22 @@ struct ptpb_film {
     int n_method_settings;
 };
 
+/* Bytes of a width x height x bins film; SIZE_MAX when that overflows size_t (or a
+ * dimension is not positive). */
 size_t film_bytes(int width, int height, int bins);
+
+/* floor(x) as an int clamped to [lo, hi], for a bin index computed from times: the clamp
+ * comes before the cast, so every double (1e20, inf) is defined; NaN gives hi, so a loop
+ * from a NaN start runs no times. No libm (hot path). */
+static inline int film_bin_floor(double x, int lo, int hi)
+{
+    if (!(x < (double)hi))
+        return hi;
+    if (!(x > (double)lo))
+        return lo;
+    int i = (int)x;
+    return (double)i > x ? i - 1 : i;
+}
 ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out);
 
 /* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
@@ -77,6 +92,10 @@ void film_setting_bool(struct ptpb_film *f, const char *key, int v);
 void film_setting_string(struct ptpb_film *f, const char *key, const char *v);
 /* Divide sums by the sample counts (idempotent). */
 void film_finish(struct ptpb_film *f);
+/* After film_finish: how many values of the cube are not finite, plus those of the steady
+ * image that do not fit in float32 (steady.exr); *first_pixel (y * width + x) and
+ * *first_bin (-1: the steady image) locate the first. */
+size_t film_count_nonfinite(const struct ptpb_film *f, size_t *first_pixel, int *first_bin);
 
 static inline float *film_pixel_bins(struct ptpb_film *f, int px, int py)
 {

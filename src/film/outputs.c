@@ -355,6 +355,32 @@ static void meta_stats(cJSON *m, const struct ptpb_film *f)
     cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);
 }
 
+#define META_KEY_MAX 64 /* longer keys (unknown keys of the scene) are cut, "..." appended */
+
+/* meta.json holds no null for a number and no endless key: a non-finite number (a steady
+ * render's t_max_ns, an unknown scene key of 1e999) becomes the string "inf", "-inf" or
+ * "nan"; a key longer than META_KEY_MAX is cut. */
+static void meta_sanitize(cJSON *o)
+{
+    for (cJSON *c = o ? o->child : NULL; c; c = c->next) {
+        if (c->string && !(c->type & cJSON_StringIsConst) && strlen(c->string) > META_KEY_MAX)
+            memcpy(c->string + META_KEY_MAX - 3, "...", 4);
+        if (cJSON_IsNumber(c) && !isfinite(c->valuedouble)) {
+            const char *t = isnan(c->valuedouble) ? "nan" : (c->valuedouble > 0 ? "inf" : "-inf");
+            char *str = cJSON_malloc(strlen(t) + 1);
+            if (!str)
+                continue;
+            memcpy(str, t, strlen(t) + 1);
+            c->type = cJSON_String | (c->type & cJSON_StringIsConst);
+            c->valuestring = str;
+            c->valuedouble = 0;
+            c->valueint = 0;
+        } else if (cJSON_IsArray(c) || cJSON_IsObject(c)) {
+            meta_sanitize(c);
+        }
+    }
+}
+
 static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, const ptpb_output_options *o,
                          const struct exposure_info *x)
 {
@@ -374,6 +400,7 @@ static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, 
     cJSON_AddItemToObject(m, "exposure", meta_exposure(o, x));
     if (s && s->root)
         cJSON_AddItemToObject(m, "settings", cJSON_Duplicate(s->root, 1));
+    meta_sanitize(m);
     return m;
 }
 
@@ -452,8 +479,9 @@ static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_optio
                          f->bins);
     if (o->frames_every < 0)
         return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: frames_every must be >= 0, got %d", o->frames_every);
-    if (!isfinite(o->exposure_ev))
-        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: exposure_ev must be finite");
+    if (!(fabs(o->exposure_ev) <= PTPB_EXPOSURE_EV_MAX))
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_write_outputs: exposure_ev must be in [-%g, %g] stops, got %g",
+                         PTPB_EXPOSURE_EV_MAX, PTPB_EXPOSURE_EV_MAX, o->exposure_ev);
     return PTPB_OK;
 }
 

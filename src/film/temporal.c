@@ -71,9 +71,8 @@ static void add(float *bins, int j, rgb v, double w)
 /* Bins j0..j1 that the kernel around c touches (continuous: to the end). */
 static void bin_range(const struct ptpb_film *f, double lo, double hi, int *j0, int *j1)
 {
-    double a = floor((lo - f->t_min_ns) / f->bin_ns), b = floor((hi - f->t_min_ns) / f->bin_ns);
-    *j0 = a < 0 ? 0 : (a > f->bins ? f->bins : (int)a);
-    *j1 = b > f->bins - 1 ? f->bins - 1 : (b < -1 ? -1 : (int)b);
+    *j0 = film_bin_floor((lo - f->t_min_ns) / f->bin_ns, 0, f->bins);
+    *j1 = film_bin_floor((hi - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);
 }
 
 void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v,

@@ -22,11 +22,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <openexr.h>
 #include <png.h>
 
+#include "core/checked.h"
 #include "core/status.h"
 
 #define NPY_MAGIC "\x93NUMPY"
@@ -142,17 +144,16 @@ static void swap32(void *p, size_t n)
 }
 
 /* Element count of a shape, 0 on overflow of size_t (with *ok = 0). */
+/* Elements of the shape; *ok = 0 when they, or their bytes as float32, overflow size_t. */
 static size_t shape_count(int ndim, const size_t *shape, int *ok)
 {
-    size_t n = 1;
+    size_t n = 1, bytes;
     *ok = 1;
-    for (int i = 0; i < ndim; i++) {
-        if (shape[i] && n > SIZE_MAX / 4 / shape[i]) {
+    for (int i = 0; i < ndim; i++)
+        if (!size_mul_ok(n, shape[i], &n) || !size_mul_ok(n, sizeof(float), &bytes)) {
             *ok = 0;
             return 0;
         }
-        n *= shape[i];
-    }
     return n;
 }
 
@@ -310,6 +311,15 @@ static int read_npy_header(FILE *f, char **dict)
 
 static ptpb_status read_npy_data(FILE *f, const char *path, size_t n, float **data)
 {
+    struct stat sb;
+    long at = ftell(f);
+    /* the header's shape is input: a regular file must hold its data before we allocate */
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && at >= 0) {
+        unsigned long long avail = sb.st_size > at ? (unsigned long long)(sb.st_size - at) / sizeof(float) : 0;
+        if (n > avail)
+            return error_set(PTPB_ERR_IO, "%s: truncated .npy: the header's shape needs %zu floats, the file "
+                             "holds %llu", path, n, avail);
+    }
     *data = malloc(n ? n * sizeof(float) : 1);
     if (!*data)
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory reading %zu floats", path, n);

@@ -14,6 +14,8 @@
  * must satisfy tmin < t < tmax. A triangle hit whose refined t <= tmin (a surface at the
  * origin that float arithmetic put just ahead of it) is skipped by tracing again from just
  * past it, at most MAX_RETRACE times. A negative tmin is taken as 0.
+ * Every ray handed to Embree is valid (ray_ok): origin and direction finite and within
+ * LIMIT_COORD_M, tnear <= tfar, neither NaN; any other query is a miss.
  *
  * Scene flags: RTC_SCENE_FLAG_ROBUST (watertight traversal and intersection) and high
  * build quality. Embree errors are reported through error_set (the device's error
@@ -28,6 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/limits.h"
 #include "core/status.h"
 
 #define MAX_RETRACE 8
@@ -332,9 +335,19 @@ static double refine_triangle(const struct shape *s, unsigned prim, const struct
     return isfinite(t) ? t : (double)t_rtc;
 }
 
+/* Embree's ray.valid(): finite origin and direction below 1.8e18 in float, tnear and tfar
+ * not NaN. A ray outside LIMIT_COORD_M (a free flight of 1e20 m in a thin medium) misses
+ * everything instead of aborting inside Embree. */
+static int ray_ok(vec3 o, vec3 d)
+{
+    return fabs(o.x) <= LIMIT_COORD_M && fabs(o.y) <= LIMIT_COORD_M && fabs(o.z) <= LIMIT_COORD_M &&
+           fabs(d.x) <= LIMIT_COORD_M && fabs(d.y) <= LIMIT_COORD_M && fabs(d.z) <= LIMIT_COORD_M &&
+           (d.x != 0 || d.y != 0 || d.z != 0);
+}
+
 int geometry_intersect(const struct geometry *g, vec3 o, vec3 d, double tmin, double tmax, struct hit *h)
 {
-    if (!g || g->n_refs == 0 || !(tmax > tmin))
+    if (!g || g->n_refs == 0 || !(tmax > tmin) || !ray_ok(o, d))
         return 0;
     tmin = fmax(tmin, 0.0); /* Embree rays start at the origin */
     struct ray_ctx c;

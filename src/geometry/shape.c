@@ -101,7 +101,10 @@ static ptpb_status finish_tris(struct shape *s, const char *what)
     }
     if (!(sum > 0) || !isfinite(sum)) {
         shape_fini(s);
-        return error_set(PTPB_ERR_SCENE, "%s: degenerate shape (surface area %g)", what, sum);
+        if (!isfinite(sum))
+            return error_set(PTPB_ERR_SCENE, "%s: degenerate shape (its surface area is not finite: a vertex or the "
+                             "transform holds a value too large)", what);
+        return error_set(PTPB_ERR_SCENE, "%s: degenerate shape (surface area %g m^2)", what, sum);
     }
     for (int t = 1; t < s->n_tris; t++)
         s->tri_cdf[t] /= sum;

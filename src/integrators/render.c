@@ -2,6 +2,7 @@
  * dispatch, timing; plus the progress bar and stop checks shared by the integrators. */
 #include <math.h>
 #include <omp.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <time.h>
 #include <unistd.h>
@@ -63,6 +64,11 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
     int bins = ts->enabled ? ts->bins : 1;
     double bytes = (double)film_bytes(s->camera.width, s->camera.height, bins);
     double limit = o->memory_limit_bytes > 0 ? o->memory_limit_bytes : default_memory_limit();
+    if (film_bytes(s->camera.width, s->camera.height, bins) == SIZE_MAX)
+        return error_set(PTPB_ERR_MEMORY,
+                         "%s: film of %d x %d x %d bins is too large to address (its size overflows 64 bits; "
+                         "lower camera.resolution or transient.bins)",
+                         s->path, s->camera.width, s->camera.height, bins);
     if (!o->quiet)
         fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB float32: %.1f MiB\n", s->camera.width,
                 s->camera.height, bins, bytes / 1048576.0);
@@ -72,6 +78,27 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
                          "(lower camera.resolution or transient.bins, or raise --memory-limit)",
                          s->path, s->camera.width, s->camera.height, bins, bytes / 1048576.0, limit / 1048576.0);
     return PTPB_OK;
+}
+
+/* The film never leaves with inf or NaN in it: values that overflow float32 come from the
+ * scene's magnitudes (emission, coefficients, scale), which the loader bounds
+ * (core/limits.h); this catches the products the bounds cannot. */
+static ptpb_status check_finite(const struct ptpb_scene *s, const struct ptpb_film *f)
+{
+    size_t first;
+    int bin;
+    size_t n = film_count_nonfinite(f, &first, &bin);
+    if (n == 0)
+        return PTPB_OK;
+    char where[48];
+    if (bin >= 0)
+        snprintf(where, sizeof where, "bin %d", bin);
+    else
+        snprintf(where, sizeof where, "the steady image");
+    return error_set(PTPB_ERR_SCENE,
+                     "%s: the render overflowed: %zu values are inf or NaN (the first at pixel (%zu, %zu), %s); "
+                     "lower the emission, power or medium coefficients (see docs/hardening.md)",
+                     s->path, n, first % (size_t)f->width, first / (size_t)f->width, where);
 }
 
 ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, struct ptpb_film **out)
@@ -89,6 +116,12 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     if (desc->parse && !s->integrator.settings)
         return error_set(PTPB_ERR_SCENE, "%s: integrator: the settings of \"%s\" were not parsed (load the scene "
                          "with ptpb_scene_load)", s->path, s->integrator.type);
+    if (opts->threads < 0 || opts->threads > PTPB_THREADS_MAX)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_render: threads must be in [0, %d], got %d", PTPB_THREADS_MAX,
+                         opts->threads);
+    if (s->renderer.threads < 0 || s->renderer.threads > PTPB_THREADS_MAX)
+        return error_set(PTPB_ERR_SCENE, "%s: renderer.threads must be in [0, %d], got %d", s->path, PTPB_THREADS_MAX,
+                         s->renderer.threads);
     ptpb_status st = check_memory(s, opts);
     if (st != PTPB_OK)
         return st;
@@ -97,6 +130,8 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         return st;
     struct render_context ctx;
     ctx.threads = opts->threads > 0 ? opts->threads : (s->renderer.threads > 0 ? s->renderer.threads : omp_get_num_procs());
+    if (ctx.threads > PTPB_THREADS_MAX) /* a machine with more cores than the bound */
+        ctx.threads = PTPB_THREADS_MAX;
     ctx.seed = opts->seed_set ? opts->seed : s->renderer.seed;
     ctx.interrupt = opts->interrupt;
     ctx.progress = opts->progress;
@@ -123,6 +158,10 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         return st;
     }
     film_finish(film);
+    if ((st = check_finite(s, film)) != PTPB_OK) {
+        ptpb_film_destroy(film);
+        return st;
+    }
     *out = film;
     return PTPB_OK;
 }

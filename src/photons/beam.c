@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "core/buffer.h"
+#include "core/checked.h"
 #include "core/status.h"
 #include "core/units.h"
 #include "media/medium.h"
@@ -38,7 +39,8 @@ ptpb_status beam_arena_append(struct beam_arena *dst, const struct beam_arena *s
 {
     if (!src->n)
         return PTPB_OK;
-    if (!grow(dst, dst->n + src->n))
+    size_t total;
+    if (!size_add_ok(dst->n, src->n, &total) || !grow(dst, total))
         return error_set(PTPB_ERR_MEMORY, "out of memory storing %zu photon beams", dst->n + src->n);
     memcpy(dst->beams + dst->n, src->beams, src->n * sizeof *src->beams);
     dst->n += src->n;

@@ -120,7 +120,7 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
 static int pieces_of(const struct beam *b, double radius)
 {
     double n = ceil(b->length / (PIECE_R * radius));
-    return n < 1 ? 1 : (n > BVH_MAX_PIECES ? BVH_MAX_PIECES : (int)n);
+    return !(n >= 1) ? 1 : (n > BVH_MAX_PIECES ? BVH_MAX_PIECES : (int)n); /* NaN: 1 */
 }
 
 static bbox piece_box(const struct beam *b, double t0, double t1, double r)
@@ -463,6 +463,8 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         tmp.length = b - a;
         np += (size_t)pieces_of(&tmp, radius);
     }
+    if (np > INT32_MAX / 2) /* pieces, nodes and codes are indexed by int and uint32 */
+        return error_set(PTPB_ERR_MEMORY, "too many beam pieces for the BVH (%zu from %zu photon beams)", np, n);
     if (!buffer_reserve((void **)&t->pieces, &t->cap_pieces, np, sizeof *t->pieces, 0) ||
         !buffer_reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes, 0) ||
         !buffer_reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes, 0))

@@ -70,7 +70,7 @@ ptpb_status photon_tracer_init(struct photon_tracer *pt, const struct ptpb_scene
     pt->set = *set;
     beam_arena_init(&pt->beams);
     photon_arena_init(&pt->photons);
-    pt->n_chunks = (set->paths + CHUNK_PATHS - 1) / CHUNK_PATHS;
+    pt->n_chunks = (int)(((long long)set->paths + CHUNK_PATHS - 1) / CHUNK_PATHS); /* no int overflow */
     pt->n_lights = s->n_lights;
     size_t nc = pt->n_chunks > 0 ? (size_t)pt->n_chunks : 1;
     pt->chunks = calloc(nc, sizeof *pt->chunks);
@@ -336,7 +336,8 @@ ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene 
         struct tracer t = {pt, s, NULL, &pt->chunks[c], &pt->photon_chunks[c], 0, set->max_bounces - 1};
         beam_arena_reset(t.out);
         photon_arena_reset(t.photons_out);
-        int j1 = (c + 1) * CHUNK_PATHS < set->paths ? (c + 1) * CHUNK_PATHS : set->paths;
+        long long end = (long long)(c + 1) * CHUNK_PATHS; /* paths up to INT_MAX: no int overflow */
+        int j1 = end < set->paths ? (int)end : set->paths;
         for (int j = c * CHUNK_PATHS; j < j1 && !t.oom; j++) {
             rng r = rng_make(seed, (uint64_t)iteration, (uint64_t)j);
             t.r = &r;

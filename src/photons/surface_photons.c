@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "core/buffer.h"
+#include "core/checked.h"
 #include "core/status.h"
 
 void photon_arena_init(struct photon_arena *a)
@@ -36,7 +37,8 @@ ptpb_status photon_arena_append(struct photon_arena *dst, const struct photon_ar
 {
     if (!src->n)
         return PTPB_OK;
-    if (!grow(dst, dst->n + src->n))
+    size_t total;
+    if (!size_add_ok(dst->n, src->n, &total) || !grow(dst, total))
         return error_set(PTPB_ERR_MEMORY, "out of memory storing %zu surface photons", dst->n + src->n);
     memcpy(dst->photons + dst->n, src->photons, src->n * sizeof *src->photons);
     dst->n += src->n;
@@ -59,7 +61,20 @@ size_t photon_grid_bytes(const struct photon_grid *g)
     return (g->cap_buckets + 1) * sizeof *g->start + g->cap_index * sizeof *g->index;
 }
 
-static inline int64_t cell_of(double x, double cell) { return (int64_t)floor(x / cell); }
+/* The cell of coordinate x: floor(x / cell), clamped to +-2^52 before the cast (a tiny radius
+ * or a far photon gives quotients beyond int64, whose cast is undefined); neighbours
+ * cell +- 1 stay in range. Photons merged into a clamped cell are still told apart by
+ * their distance, so the clamp costs speed only, never correctness. */
+#define CELL_MAX 4503599627370496.0 /* 2^52 */
+static inline int64_t cell_of(double x, double cell)
+{
+    double q = floor(x / cell);
+    if (!(q > -CELL_MAX))
+        return q != q ? 0 : -(int64_t)CELL_MAX;
+    if (!(q < CELL_MAX))
+        return (int64_t)CELL_MAX;
+    return (int64_t)q;
+}
 
 static inline size_t bucket_of(int64_t x, int64_t y, int64_t z, size_t n_buckets)
 {
@@ -81,7 +96,9 @@ ptpb_status photon_grid_build(struct photon_grid *g, const struct photon *photon
     g->n = n;
     g->radius = radius;
     g->cell = 2.0 * radius;
-    size_t nb = 1024;
+    size_t nb = 1024, bytes;
+    if (n > UINT32_MAX || !size_mul_ok(n, sizeof *g->index, &bytes))
+        return error_set(PTPB_ERR_MEMORY, "too many surface photons for the photon grid (%zu)", n);
     while (nb < 2 * n)
         nb *= 2;
     if (nb > g->cap_buckets) {

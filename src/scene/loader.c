@@ -18,7 +18,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
+#include "core/limits.h"
 #include "core/params.h"
 #include "core/status.h"
 #include "integrators/integrator.h"
@@ -185,6 +187,22 @@ static void basis_finish(vec3 axis[3], const int given[3])
     }
 }
 
+/* t.key, already read into v, is a direction: not zero, and not parallel to a (when a is
+ * not zero), else an error naming the key. */
+static ptpb_status check_direction(struct params *t, const char *key, vec3 v, vec3 a, const char *a_name)
+{
+    double l2 = v3_length2(v);
+    if (!(l2 > 1e-20))
+        return params_type_error(t, key, "a non-zero direction", params_get(t, key));
+    double la2 = v3_length2(a);
+    if (a_name && la2 > 0 && !(v3_length2(v3_cross(v, a)) > 1e-12 * l2 * la2)) {
+        char what[96];
+        snprintf(what, sizeof what, "a direction not parallel to %s", a_name);
+        return params_type_error(t, key, what, params_get(t, key));
+    }
+    return PTPB_OK;
+}
+
 static ptpb_status transform_basis(struct params *t, vec3 pos, vec3 axis[3])
 {
     static const char *const names[3] = {"x_axis", "y_axis", "z_axis"};
@@ -199,13 +217,19 @@ static ptpb_status transform_basis(struct params *t, vec3 pos, vec3 axis[3])
     }
     if (params_has(t, "up")) {
         TRY(params_vec3(t, "up", axis[1], &axis[1]));
+        TRY(check_direction(t, "up", axis[1], given[2] ? axis[2] : v3(0, 0, 0), "the view direction (look_at)"));
         given[1] = 1;
     }
     for (int i = 0; i < 3; i++)
         if (params_has(t, names[i])) {
             TRY(params_vec3(t, names[i], axis[i], &axis[i]));
+            TRY(check_direction(t, names[i], axis[i], v3(0, 0, 0), NULL));
             given[i] = 1;
         }
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (given[i] && given[j] && params_has(t, names[i]) && params_has(t, names[j]))
+                TRY(check_direction(t, names[j], axis[j], axis[i], names[i]));
     basis_finish(axis, given);
     return PTPB_OK;
 }
@@ -216,6 +240,9 @@ static ptpb_status transform_object(struct params *t, mat4 *m)
     TRY(params_vec3(t, "position", v3(0, 0, 0), &pos));
     TRY(transform_basis(t, pos, axis));
     TRY(params_vec3(t, "scale", v3(1, 1, 1), &scale));
+    if (!(scale.x > 0 && scale.y > 0 && scale.z > 0))
+        return params_type_error(t, "scale", "a number > 0 or [x, y, z] (numbers > 0; mirror with the axes)",
+                                 params_get(t, "scale"));
     TRY(params_vec3(t, "rotation", v3(0, 0, 0), &rot));
     mat4 b = mat4_identity(), r = rot_yxz(rot);
     double s[3] = {scale.x, scale.y, scale.z};
@@ -230,6 +257,14 @@ static ptpb_status transform_object(struct params *t, mat4 *m)
     return PTPB_OK;
 }
 
+/* Determinant of the linear (upper-left 3x3) part. */
+static double mat3_det(const mat4 *m)
+{
+    const double(*a)[4] = m->m;
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+}
+
 static ptpb_status transform_matrix(struct params *p, const char *key, const cJSON *v, mat4 *m)
 {
     int i = 0;
@@ -240,6 +275,10 @@ static ptpb_status transform_matrix(struct params *p, const char *key, const cJS
             return params_type_error(p, key, "16 finite numbers (a row-major 4x4 matrix)", v);
         m->m[i / 4][i % 4] = e->valuedouble;
     }
+    if (m->m[3][0] != 0 || m->m[3][1] != 0 || m->m[3][2] != 0 || m->m[3][3] != 1)
+        return params_type_error(p, key, "an affine matrix (last row 0, 0, 0, 1)", v);
+    if (!(fabs(mat3_det(m)) > 0) || !isfinite(mat3_det(m)))
+        return params_type_error(p, key, "an invertible matrix (its 3x3 part is singular)", v);
     return PTPB_OK;
 }
 
@@ -329,7 +368,7 @@ static ptpb_status parse_delay(struct params *p, struct delay *d)
         if (!params_has(&q, "mean_ns"))
             return params_error(&q, "mean_ns", "missing (required for an exponential delay)");
         TRY(params_double(&q, "mean_ns", 0, &d->mean_ns));
-        TRY(require_range(&q, "mean_ns", 0, INFINITY, "a number of ns > 0"));
+        TRY(require_range(&q, "mean_ns", 0, LIMIT_TIME_NS, "a number of ns in (0, 1e9)"));
     }
     params_warn_unused(&q);
     return PTPB_OK;
@@ -349,6 +388,17 @@ static ptpb_status parse_transmittance(struct params *p)
     TRY(read_type(&q, "transmittance", exponential, &type));
     params_warn_unused(&q);
     return PTPB_OK;
+}
+
+/* A derived coefficient (per metre, after density) must be at most LIMIT_COEFF_PER_M. */
+static ptpb_status check_coefficient(struct params *p, const char *key, rgb c)
+{
+    double mx = fmax(c.r, fmax(c.g, c.b));
+    if (mx <= LIMIT_COEFF_PER_M)
+        return PTPB_OK;
+    const char *what = strcmp(key, "density") == 0 ? "sigma_t = (sigma_s + sigma_a) * density" : key;
+    return params_error(p, key, "%s is %.3g per metre after density, above the bound %g (a mean free path of "
+                        "1 nm; see docs/hardening.md)", what, mx, LIMIT_COEFF_PER_M);
 }
 
 static ptpb_status parse_medium(struct loader *L, struct params *p, struct medium *m)
@@ -375,6 +425,9 @@ static ptpb_status parse_medium(struct loader *L, struct params *p, struct mediu
     m->sigma_s = rgb_scale(ss, density);
     m->sigma_a = rgb_scale(sa, density);
     m->sigma_t = rgb_scale(rgb_add(ss, sa), density);
+    TRY(check_coefficient(p, "sigma_s", m->sigma_s));
+    TRY(check_coefficient(p, "sigma_a", m->sigma_a));
+    TRY(check_coefficient(p, "density", m->sigma_t));
     params_warn_unused(p);
     return PTPB_OK;
 }
@@ -535,11 +588,12 @@ static ptpb_status parse_profile(struct params *p, struct emission_profile *e)
     static const enum profile_type kinds[] = {PROFILE_PULSE, PROFILE_CONTINUOUS, PROFILE_GAUSSIAN};
     e->type = kinds[type];
     TRY(params_double(&q, "t0", 0.0, &e->t0_ns));
+    TRY(require_range(&q, "t0", -LIMIT_TIME_NS, LIMIT_TIME_NS, "a time in ns in (-1e9, 1e9)"));
     if (e->type == PROFILE_GAUSSIAN) {
         if (!params_has(&q, "fwhm"))
             return params_error(&q, "fwhm", "missing (required for a gaussian profile, ns)");
         TRY(params_double(&q, "fwhm", 0.0, &e->fwhm_ns));
-        TRY(require_range(&q, "fwhm", 0, INFINITY, "a number of ns > 0"));
+        TRY(require_range(&q, "fwhm", 0, LIMIT_TIME_NS, "a number of ns in (0, 1e9)"));
     }
     params_warn_unused(&q);
     return PTPB_OK;
@@ -557,7 +611,11 @@ static ptpb_status parse_emission(struct params *p, rgb *value, enum emission_ki
         return params_error(p, NULL, "give \"emission\" or \"power\", not both");
     if (!has_e && !has_p)
         return PTPB_OK;
-    TRY(params_rgb(p, has_e ? "emission" : "power", rgb_gray(0), 0.0, value));
+    const char *key = has_e ? "emission" : "power";
+    TRY(params_rgb(p, key, rgb_gray(0), 0.0, value));
+    if (fmax(value->r, fmax(value->g, value->b)) > LIMIT_EMISSION)
+        return params_type_error(p, key, "a number <= 1e15 or [r, g, b] (components in [0, 1e15])",
+                                 params_get(p, key));
     if (!rgb_is_black(*value))
         *kind = has_e ? EMIT_EMISSION : EMIT_POWER;
     return PTPB_OK;
@@ -897,6 +955,8 @@ static ptpb_status load_renderer(struct loader *L, struct params *root)
     TRY(params_int(&p, "spp", 64, 1, &r->spp));
     TRY(parse_seed(&p, &r->seed));
     TRY(params_int(&p, "threads", 0, 0, &r->threads));
+    if (r->threads > PTPB_THREADS_MAX)
+        return params_type_error(&p, "threads", "an integer in [0, 1024] (0 = all cores)", params_get(&p, "threads"));
     TRY(parse_timeout(&p, &r->timeout_s));
     accept_keys(&p, tungsten);
     params_warn_unused(&p);
@@ -915,9 +975,11 @@ static ptpb_status load_transient(struct loader *L, struct params *root)
     child_params(&p, root, "transient", 0, v);
     t->enabled = 1;
     TRY(params_double(&p, "t_min", 0.0, &t->t_min_ns));
+    TRY(require_range(&p, "t_min", -LIMIT_TIME_NS, LIMIT_TIME_NS, "a time in ns in (-1e9, 1e9)"));
     if (!params_has(&p, "t_max"))
         return params_error(&p, "t_max", "missing (required in \"transient\", ns)");
     TRY(params_double(&p, "t_max", 0.0, &t->t_max_ns));
+    TRY(require_range(&p, "t_max", -LIMIT_TIME_NS, LIMIT_TIME_NS, "a time in ns in (-1e9, 1e9)"));
     if (!(t->t_max_ns > t->t_min_ns)) {
         char what[64];
         snprintf(what, sizeof what, "a time in ns greater than t_min = %g", t->t_min_ns);
@@ -931,13 +993,26 @@ static ptpb_status load_transient(struct loader *L, struct params *root)
 
 /* ---------------------------------------------------------------- reading and parsing */
 
-static ptpb_status read_text(const char *path, char **out)
+/* The whole file into *out (NUL-terminated; *len its length). Regular files larger than
+ * LIMIT_SCENE_FILE_BYTES are refused before reading; other files (pipes, devices) are read
+ * up to the bound and refused if they deliver more; directories are refused. */
+static ptpb_status read_text(const char *path, char **out, size_t *out_len)
 {
     FILE *f = fopen(path, "rb");
-    size_t cap = 1 << 16, len = 0;
+    size_t cap = 1 << 16, len = 0, limit = LIMIT_SCENE_FILE_BYTES;
     char *buf = NULL;
+    struct stat sb;
     if (!f)
         return error_set(PTPB_ERR_IO, "%s: cannot read scene: %s", path, strerror(errno));
+    if (fstat(fileno(f), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        fclose(f);
+        return error_set(PTPB_ERR_ARGUMENT, "%s: cannot read scene: is a directory, not a file", path);
+    }
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && (unsigned long long)sb.st_size > limit) {
+        fclose(f);
+        return error_set(PTPB_ERR_SCENE, "%s: the scene file is %.1f MiB, above the limit of %zu MiB", path,
+                         (double)sb.st_size / 1048576.0, limit >> 20);
+    }
     for (;;) {
         char *nb = realloc(buf, cap + 1);
         if (!nb) {
@@ -947,40 +1022,81 @@ static ptpb_status read_text(const char *path, char **out)
         }
         buf = nb;
         len += fread(buf + len, 1, cap - len, f);
-        if (len < cap)
+        if (len < cap || len > limit)
             break;
-        cap *= 2;
+        cap = cap * 2 > limit ? limit + 1 : cap * 2;
     }
     int err = ferror(f) ? errno : 0;
     fclose(f);
-    if (err) {
+    if (err || len > limit) {
         free(buf);
-        return error_set(PTPB_ERR_IO, "%s: cannot read scene: %s", path, strerror(err));
+        if (err)
+            return error_set(PTPB_ERR_IO, "%s: cannot read scene: %s", path, strerror(err));
+        return error_set(PTPB_ERR_SCENE, "%s: the scene is larger than the limit of %zu MiB (not a regular file?)",
+                         path, limit >> 20);
     }
     buf[len] = 0;
     *out = buf;
+    *out_len = len;
     return PTPB_OK;
+}
+
+/* Line and column (from 1) of pos in text. */
+static void line_col(const char *text, const char *pos, int *line, int *col)
+{
+    *line = 1, *col = 1;
+    for (const char *c = text; c < pos && *c; c++) {
+        if (*c == '\n')
+            ++*line, *col = 1;
+        else
+            ++*col;
+    }
+}
+
+/* Depth of [ and { open at pos (outside strings): cJSON refuses depths beyond its
+ * CJSON_NESTING_LIMIT with a plain failure, which syntax_error then names. */
+static int nesting_at(const char *text, const char *pos)
+{
+    int depth = 0, in_string = 0;
+    for (const char *c = text; c < pos && *c; c++) {
+        if (in_string) {
+            if (*c == '\\' && c[1])
+                c++;
+            else if (*c == '"')
+                in_string = 0;
+        } else if (*c == '"') {
+            in_string = 1;
+        } else if (*c == '[' || *c == '{') {
+            depth++;
+        } else if ((*c == ']' || *c == '}') && depth > 0) {
+            depth--;
+        }
+    }
+    return depth;
 }
 
 /* "file:line:col: syntax error near '...'" for a parse that stopped at pos; the snippet
  * is the stretch of pos's line around it (cJSON often stops just past the culprit). */
 static ptpb_status syntax_error(const char *path, const char *text, const char *pos)
 {
-    int line = 1, col = 1;
-    const char *line_start = text, *end = pos;
+    int line, col;
+    const char *line_start = pos, *end = pos;
     char near[40];
-    for (const char *c = text; c < pos && *c; c++) {
-        if (*c == '\n')
-            line++, col = 1, line_start = c + 1;
-        else
-            col++;
-    }
+    line_col(text, pos, &line, &col);
+    while (line_start > text && line_start[-1] != '\n')
+        line_start--;
+    if (nesting_at(text, pos) >= CJSON_NESTING_LIMIT)
+        return error_set(PTPB_ERR_SYNTAX, "%s:%d:%d: arrays and objects nested deeper than %d levels (the JSON "
+                         "parser's limit)", path, line, col, CJSON_NESTING_LIMIT);
     const char *from = pos - line_start > 16 ? pos - 16 : line_start;
     while (from < pos && (*from == ' ' || *from == '\t'))
         from++;
     while (*end && *end != '\n' && *end != '\r' && end - pos < 16)
         end++;
     snprintf(near, sizeof near, "%.*s", (int)(end - from), from);
+    for (char *c = near; *c; c++) /* no control bytes in a message */
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            *c = '?';
     const char *rest = pos;
     while (*rest == ' ' || *rest == '\t' || *rest == '\n' || *rest == '\r')
         rest++;
@@ -1011,7 +1127,15 @@ static ptpb_status parse_text(const char *path, const char *text, cJSON **root)
 static ptpb_status parse_file(const char *path, cJSON **root)
 {
     char *text = NULL;
-    TRY(read_text(path, &text));
+    size_t len = 0;
+    TRY(read_text(path, &text, &len));
+    const char *nul = memchr(text, 0, len);
+    if (nul) {
+        int line, col;
+        line_col(text, nul, &line, &col);
+        free(text);
+        return error_set(PTPB_ERR_SYNTAX, "%s:%d:%d: a NUL byte (the scene must be JSON text)", path, line, col);
+    }
     ptpb_status st = parse_text(path, text, root);
     free(text);
     return st;
@@ -1021,27 +1145,42 @@ static ptpb_status parse_file(const char *path, cJSON **root)
 
 #define OVERRIDE_MAX_SEGS 32
 
-/* "a.b[3].c" -> segments a, b, 3, c (in buf); returns the count, -1 if malformed. */
+/* "a.b[3].c" -> segments a, b, 3, c (in buf); returns the count, -1 if malformed: an empty
+ * name, a '[' not closed by ']' right after its digits, a ']' without its '[', or anything
+ * but '.', '[' or the end after a ']'. */
 static int split_key(const char *key, size_t len, char *buf, char **seg)
 {
-    size_t o = 0;
-    for (size_t i = 0; i < len; i++) {
-        if (key[i] == ']' && (i + 1 == len || key[i + 1] == '.' || key[i + 1] == '['))
-            continue;
-        buf[o++] = key[i] == '[' ? '.' : key[i];
-    }
-    buf[o] = 0;
+    size_t o = 0, i = 0;
     int n = 0;
-    for (char *p = buf;; p++) {
-        char *dot = strchr(p, '.');
-        if (n == OVERRIDE_MAX_SEGS || dot == p || !*p || strchr(p, ']'))
+    if (len && key[0] == '[')
+        return -1; /* the scene is an object: the path starts with a name */
+    while (i < len) {
+        if (n == OVERRIDE_MAX_SEGS)
             return -1;
-        seg[n++] = p;
-        if (!dot)
-            return n;
-        *dot = 0;
-        p = dot;
+        seg[n++] = buf + o;
+        if (key[i] == '[') {
+            size_t d = ++i;
+            while (i < len && key[i] >= '0' && key[i] <= '9')
+                buf[o++] = key[i++];
+            if (i == d || i == len || key[i] != ']')
+                return -1;
+            i++;
+        } else {
+            size_t start = i;
+            while (i < len && key[i] != '.' && key[i] != '[' && key[i] != ']')
+                buf[o++] = key[i++];
+            if (i == start || (i < len && key[i] == ']'))
+                return -1;
+        }
+        buf[o++] = 0;
+        if (i < len && key[i] == '.') {
+            if (++i == len || key[i] == '[')
+                return -1; /* a trailing '.', or ".[" */
+        } else if (i < len && key[i] != '[') {
+            return -1;
+        }
     }
+    return n;
 }
 
 static int parse_index(const char *s, int size)

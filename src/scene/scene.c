@@ -8,6 +8,7 @@
 #include "scene/scene.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 
 #include "core/status.h"
@@ -314,7 +315,11 @@ void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream)
     if (b->lo.x <= b->hi.x)
         fprintf(f, "bounds: (%g, %g, %g) .. (%g, %g, %g)\n", b->lo.x, b->lo.y, b->lo.z, b->hi.x, b->hi.y,
                 b->hi.z);
-    fprintf(f, "film memory: %.1f MiB\n", (double)ptpb_scene_film_bytes(scene) / (1024.0 * 1024.0));
+    size_t bytes = ptpb_scene_film_bytes(scene);
+    if (bytes == SIZE_MAX)
+        fprintf(f, "film memory: too large to address (the size overflows 64 bits)\n");
+    else
+        fprintf(f, "film memory: %.1f MiB\n", (double)bytes / (1024.0 * 1024.0));
 }
 
 const char *ptpb_scene_integrator(const struct ptpb_scene *s) { return s->integrator.type; }
