@@ -62,7 +62,10 @@ expect_usage_error SCENE info
 expect_usage_error "unexpected argument" render "$scene" "$scene" -o "$outdir"
 
 # Option values
-expect_usage_error "--threads: expected a positive integer, got 'abc'" render "$scene" -o "$outdir" --threads abc
+expect_usage_error "--threads: expected an integer in [1, 1024], got 'abc'" render "$scene" -o "$outdir" --threads abc
+# issue 14 row 6: an upper bound on the threads (libgomp overflowed its stack at 100000)
+expect_usage_error "--threads: expected an integer in [1, 1024], got '100000'" render "$scene" -o "$outdir" --threads 100000
+expect_usage_error "got '1025'" render "$scene" -o "$outdir" --threads=1025
 expect_usage_error "got 'abc'" render "$scene" -o "$outdir" --threads=abc
 expect_usage_error --threads render "$scene" -o "$outdir" --threads 0
 expect_usage_error --threads render "$scene" -o "$outdir" --threads -3
@@ -79,6 +82,9 @@ expect_usage_error --seed render "$scene" -o "$outdir" --seed -1
 expect_usage_error --seed render "$scene" -o "$outdir" --seed 1x
 expect_usage_error --exposure render "$scene" -o "$outdir" --exposure nan
 expect_usage_error --exposure render "$scene" -o "$outdir" --exposure bright
+# issue 14 row 11: 2^2000 overflowed to black PNGs and "steady_png_scale": null
+expect_usage_error "--exposure: expected a number of stops (EV) in [-64, 64], got '2000'" render "$scene" -o "$outdir" --exposure 2000
+expect_usage_error "got '-64.5'" render "$scene" -o "$outdir" --exposure=-64.5
 expect_usage_error --no-progress render "$scene" -o "$outdir" --no-progress=1
 expect_usage_error "--set: expected KEY.PATH=VALUE, got 'renderer.spp'" render "$scene" -o "$outdir" --set renderer.spp
 expect_usage_error --set render "$scene" -o "$outdir" --set =4

@@ -21,6 +21,10 @@
  * delay.mean_ns): |t| <= 1e9 ns (one second of flight, 3e8 m). */
 #define LIMIT_TIME_NS 1e9
 
+/* The width of a time bin, (t_max - t_min) / bins: at least 1e-9 ns (an attosecond); the
+ * frames divide by it. */
+#define LIMIT_BIN_NS_MIN 1e-9
+
 /* World coordinates and distances a ray may carry into Embree (its ray.valid() bound is
  * 1.8e18 in float); a ray beyond misses everything. */
 #define LIMIT_COORD_M 1e17

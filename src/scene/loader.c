@@ -396,9 +396,9 @@ static ptpb_status check_coefficient(struct params *p, const char *key, rgb c)
     double mx = fmax(c.r, fmax(c.g, c.b));
     if (mx <= LIMIT_COEFF_PER_M)
         return PTPB_OK;
-    const char *what = strcmp(key, "density") == 0 ? "sigma_t = (sigma_s + sigma_a) * density" : key;
-    return params_error(p, key, "%s is %.3g per metre after density, above the bound %g (a mean free path of "
-                        "1 nm; see docs/hardening.md)", what, mx, LIMIT_COEFF_PER_M);
+    const char *what = strcmp(key, "density") == 0 ? "(sigma_s + sigma_a)" : key;
+    return params_error(p, key, "%s x density is %.3g per metre, above the bound %g (a mean free path of 1 nm; "
+                        "see docs/hardening.md)", what, mx, LIMIT_COEFF_PER_M);
 }
 
 static ptpb_status parse_medium(struct loader *L, struct params *p, struct medium *m)
@@ -986,6 +986,12 @@ static ptpb_status load_transient(struct loader *L, struct params *root)
         return params_type_error(&p, "t_max", what, params_get(&p, "t_max"));
     }
     TRY(params_int(&p, "bins", 256, 1, &t->bins));
+    if (!((t->t_max_ns - t->t_min_ns) / t->bins >= LIMIT_BIN_NS_MIN)) {
+        char what[128];
+        snprintf(what, sizeof what, "at most %.6g bins (a bin of (t_max - t_min) / bins must be >= 1e-9 ns)",
+                 floor((t->t_max_ns - t->t_min_ns) / LIMIT_BIN_NS_MIN));
+        return params_type_error(&p, "bins", what, params_get(&p, "bins"));
+    }
     TRY(params_bool(&p, "unwarp", 0, &t->unwarp));
     params_warn_unused(&p);
     return PTPB_OK;
