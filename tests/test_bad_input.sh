@@ -61,6 +61,8 @@ expect_bad thinlens_camera.json "camera.type" '"thinlens"' "not supported"
 expect_bad emission_overflow.json "primitives[1].emission" "<= 1e15" "got 1e+39"                 # row 10
 expect_bad density_overflow.json "media[0].sigma_s" "sigma_s x density is inf" "bound 1e+09"     # row 10
 expect_bad coefficient_above_bound.json "media[0].sigma_s" "1e+10 per metre" "bound 1e+09"       # row 10
+expect_bad spot_power_tiny_cone.json "primitives[1].power: gives an intensity (W/sr) over the cone of inf" "bound 1e15"  # row 10
+expect_bad area_power_tiny_shape.json "primitives[0].power: gives a radiance" "of 3.18e+23" "bound 1e15"  # row 10
 expect_bad emission_time_far.json "primitives[1].emission_profile.t0" "(-1e9, 1e9)" "got 1e+20"   # row 2
 expect_bad transient_tmax_far.json "transient.t_max" "(-1e9, 1e9)" "got 1e+300"                  # row 2
 expect_bad bin_too_narrow.json "transient.bins" "at most 1e+06 bins" "got 2000000"              # row 2

@@ -404,6 +404,13 @@ static ptpb_status ptpt_settings(const struct ptpb_scene *s, struct ptpt_setting
         return st;
     if (!(o->alpha > 0 && o->alpha < 1))
         return params_error(&p, "alpha", "expected a number in (0, 1), got %g", o->alpha);
+    /* sample indices (iteration x spp_per_iteration) are ints */
+    if ((long long)o->iterations * o->spp_per_iteration > INT_MAX) {
+        if (!until_timeout)
+            return params_error(&p, "iterations", "iterations x spp_per_iteration = %lld exceeds 2^31 - 1 samples",
+                                (long long)o->iterations * o->spp_per_iteration);
+        o->iterations = INT_MAX / o->spp_per_iteration;
+    }
     if (!temporal_kernel_parse(kernel, &o->kernel))
         return params_error(&p, "kernel", "unknown temporal kernel \"%s\" (known: box, epanechnikov)", kernel);
     return PTPB_OK;

@@ -292,6 +292,13 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         return params_error(&p, "surface_radius", "must be > 0 metres, got %g", o->surface_radius);
     if (!(o->alpha > 0 && o->alpha < 1))
         return params_error(&p, "alpha", "must lie in (0, 1), got %g", o->alpha);
+    /* sample indices (iteration x spp_per_iteration) are ints */
+    if ((long long)o->iterations * o->spp > INT_MAX) {
+        if (!until_timeout)
+            return params_error(&p, "iterations", "iterations x spp_per_iteration = %lld exceeds 2^31 - 1 samples",
+                                (long long)o->iterations * o->spp);
+        o->iterations = INT_MAX / o->spp;
+    }
     if (!(o->beta_t >= 0 && o->beta_t < 1))
         return params_error(&p, "beta_t", "must lie in [0, 1), got %g", o->beta_t);
     return PTPB_OK;

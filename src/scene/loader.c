@@ -621,6 +621,16 @@ static ptpb_status parse_emission(struct params *p, rgb *value, enum emission_ki
     return PTPB_OK;
 }
 
+/* A light's derived intensity (W/sr) or radiance (W sr^-1 m^-2), from "power" over a small
+ * solid angle or area, must stay within LIMIT_EMISSION too. */
+static ptpb_status check_derived(struct params *p, const char *key, rgb v, const char *what)
+{
+    double mx = fmax(v.r, fmax(v.g, v.b));
+    if (mx <= LIMIT_EMISSION)
+        return PTPB_OK;
+    return params_error(p, key, "gives %s of %.3g, above the bound 1e15 (see docs/hardening.md)", what, mx);
+}
+
 static struct light *new_light(struct loader *L, enum light_type type, const char *name)
 {
     struct light *l = &L->s->lights[L->s->n_lights++];
@@ -703,6 +713,7 @@ static ptpb_status parse_spot(struct loader *L, struct params *p, const char *na
     l->cos_start = cos((angle - falloff) * PTPB_PI / 180.0);
     double solid = 2.0 * PTPB_PI * (1.0 - 0.5 * (l->cos_start + l->cos_end));
     l->intensity = kind == EMIT_POWER ? rgb_scale(value, 1.0 / solid) : value;
+    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->intensity, "an intensity (W/sr) over the cone"));
     return light_common(L, p, l);
 }
 
@@ -740,6 +751,7 @@ static ptpb_status shape_light(struct loader *L, struct params *p, int index, rg
     l->shape = index;
     l->medium = sh->ext_medium;
     l->radiance = kind == EMIT_POWER ? rgb_scale(value, 1.0 / (PTPB_PI * sh->area)) : value;
+    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->radiance, "a radiance (W sr^-1 m^-2) over the shape's area"));
     sh->light = L->s->n_lights - 1;
     return parse_profile(p, &l->profile);
 }
