@@ -6,10 +6,8 @@
  *   ptpb help [CMD], ptpb --help, ptpb --version
  *
  * Exit codes: 0 success (also after Ctrl-C: the partial result is written), 1 render or
- * output failure (I/O: an existing scene file that cannot be read, an output that cannot
- * be written; library), 2 bad input: bad command line, scene that does not load (or does
- * not exist), a film above the memory limit or a render that overflowed, 130 a second
- * Ctrl-C (immediate exit).
+ * output failure (I/O, library), 2 bad command line, scene that does not load, or a film
+ * above the memory limit, 130 a second Ctrl-C (immediate exit).
  * Options take their value as the next argument or after '=' (--threads=4); "--" ends
  * the options. A bad option prints one line naming it and what was expected, then a
  * pointer to the subcommand's --help. */

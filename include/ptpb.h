@@ -19,6 +19,13 @@ extern "C" {
 
 #define PTPB_VERSION "0.1.0"
 #define PTPB_SPEED_OF_LIGHT_M_PER_NS 0.299792458
+/* Bounds of the input (docs/hardening.md, "Input validation"): worker threads
+ * (--threads, renderer.threads, ptpb_render_options.threads: 0 = all cores, at most
+ * PTPB_THREADS_MAX; more is PTPB_ERR_ARGUMENT) and the PNG exposure in stops (--exposure,
+ * ptpb_output_options.exposure_ev, within +-PTPB_EXPOSURE_EV_MAX). ptpb_scene_film_bytes
+ * returns SIZE_MAX for a film whose size does not fit in size_t. */
+#define PTPB_THREADS_MAX 1024
+#define PTPB_EXPOSURE_EV_MAX 64.0
 
 typedef enum ptpb_status {
     PTPB_OK = 0,
@@ -67,19 +74,11 @@ const char *ptpb_scene_integrator(const ptpb_scene *scene);
 int ptpb_scene_max_bounces(const ptpb_scene *scene);
 int ptpb_scene_rr_depth(const ptpb_scene *scene);
 
-/* Bytes the film of this scene needs (transient cube + steady image + counters);
- * SIZE_MAX when that does not fit in size_t. */
+/* Bytes the film of this scene needs (transient cube + steady image + counters). */
 size_t ptpb_scene_film_bytes(const ptpb_scene *scene);
 
-/* Bounds of the input (docs/hardening.md): worker threads (--threads, renderer.threads,
- * ptpb_render_options.threads) and the PNG exposure in stops (--exposure,
- * ptpb_output_options.exposure_ev) lie in [-PTPB_EXPOSURE_EV_MAX, PTPB_EXPOSURE_EV_MAX]. */
-#define PTPB_THREADS_MAX 1024
-#define PTPB_EXPOSURE_EV_MAX 64.0
-
 typedef struct ptpb_render_options {
-    int threads;                 /* 0 = the scene's renderer.threads, else all cores;
-                                    at most PTPB_THREADS_MAX */
+    int threads;                 /* 0 = the scene's renderer.threads, else all cores */
     int seed_set;                /* nonzero: seed overrides renderer.seed */
     uint64_t seed;
     double memory_limit_bytes;   /* 0 = default: half of physical memory */

@@ -98,6 +98,12 @@ expect_rc 2 render "$tmp/missing.json" -o "$outdir" --no-progress
 contains "missing.json" "$err" "stderr of a missing scene"
 expect_rc 2 info "$tmp/missing.json"
 contains "missing.json" "$err" "stderr of info on a missing scene"
+# An existing scene file that cannot be read is an I/O error: exit 1 (issue 14, must-show
+# 1). /proc/self/mem opens, and its first read fails with EIO, even for root.
+if [ -r /proc/self/mem ]; then
+    expect_rc 1 info /proc/self/mem
+    contains "/proc/self/mem: cannot read scene: Input/output error" "$err" "stderr of an unreadable scene"
+fi
 expect_rc 2 info "$tmp/missing.json" --set renderer.spp=4
 contains "missing.json" "$err" "stderr of info --set on a missing scene"
 

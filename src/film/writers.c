@@ -22,7 +22,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <openexr.h>
@@ -311,15 +310,6 @@ static int read_npy_header(FILE *f, char **dict)
 
 static ptpb_status read_npy_data(FILE *f, const char *path, size_t n, float **data)
 {
-    struct stat sb;
-    long at = ftell(f);
-    /* the header's shape is input: a regular file must hold its data before we allocate */
-    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && at >= 0) {
-        unsigned long long avail = sb.st_size > at ? (unsigned long long)(sb.st_size - at) / sizeof(float) : 0;
-        if (n > avail)
-            return error_set(PTPB_ERR_IO, "%s: truncated .npy: the header's shape needs %zu floats, the file "
-                             "holds %llu", path, n, avail);
-    }
     *data = malloc(n ? n * sizeof(float) : 1);
     if (!*data)
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory reading %zu floats", path, n);
