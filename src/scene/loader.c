@@ -713,7 +713,8 @@ static ptpb_status parse_spot(struct loader *L, struct params *p, const char *na
     l->cos_start = cos((angle - falloff) * PTPB_PI / 180.0);
     double solid = 2.0 * PTPB_PI * (1.0 - 0.5 * (l->cos_start + l->cos_end));
     l->intensity = kind == EMIT_POWER ? rgb_scale(value, 1.0 / solid) : value;
-    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->intensity, "an intensity (W/sr) over the cone"));
+    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->intensity,
+                      "an intensity (W/sr) over the cone"));
     return light_common(L, p, l);
 }
 
@@ -751,7 +752,8 @@ static ptpb_status shape_light(struct loader *L, struct params *p, int index, rg
     l->shape = index;
     l->medium = sh->ext_medium;
     l->radiance = kind == EMIT_POWER ? rgb_scale(value, 1.0 / (PTPB_PI * sh->area)) : value;
-    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->radiance, "a radiance (W sr^-1 m^-2) over the shape's area"));
+    TRY(check_derived(p, kind == EMIT_POWER ? "power" : "emission", l->radiance,
+                      "a radiance (W sr^-1 m^-2) over the shape's area"));
     sh->light = L->s->n_lights - 1;
     return parse_profile(p, &l->profile);
 }
@@ -1022,11 +1024,12 @@ static ptpb_status read_text(const char *path, char **out, size_t *out_len)
     struct stat sb;
     if (!f)
         return error_set(PTPB_ERR_IO, "%s: cannot read scene: %s", path, strerror(errno));
-    if (fstat(fileno(f), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+    int have_stat = fstat(fileno(f), &sb) == 0;
+    if (have_stat && S_ISDIR(sb.st_mode)) {
         fclose(f);
         return error_set(PTPB_ERR_ARGUMENT, "%s: cannot read scene: is a directory, not a file", path);
     }
-    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && (unsigned long long)sb.st_size > limit) {
+    if (have_stat && S_ISREG(sb.st_mode) && (unsigned long long)sb.st_size > limit) {
         fclose(f);
         return error_set(PTPB_ERR_SCENE, "%s: the scene file is %.1f MiB, above the limit of %zu MiB", path,
                          (double)sb.st_size / 1048576.0, limit >> 20);
