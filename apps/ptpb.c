@@ -5,9 +5,11 @@
  *   ptpb info SCENE.json [--set ...]          print what the scene holds and needs
  *   ptpb help [CMD], ptpb --help, ptpb --version
  *
- * Exit codes: 0 success (also after Ctrl-C: the partial result is written), 1 render or
- * output failure (I/O, library), 2 bad command line, scene that does not load, or a film
- * above the memory limit, 130 a second Ctrl-C (immediate exit).
+ * Exit codes: 0 success (also after Ctrl-C or SIGTERM: the partial result is written), 1
+ * render or output failure (I/O, library; also an output directory that cannot be
+ * written or is locked by another render, found before rendering), 2 bad command line,
+ * scene that does not load, or a film above the memory limit, 130 a second Ctrl-C or
+ * SIGTERM (immediate exit).
  * Options take their value as the next argument or after '=' (--threads=4); "--" ends
  * the options. A bad option prints one line naming it and what was expected, then a
  * pointer to the subcommand's --help. */
@@ -67,7 +69,9 @@ static const char usage_render[] =
     "                        bin NNNN divided by the bin width: mean radiance over the bin\n"
     "                        (W sr^-1 m^-2); all PNG frames share one exposure\n"
     "  meta.json             units, time axis, statistics and the effective scene settings\n"
-    "Every file is written under a temporary name and renamed, meta.json last.\n"
+    "Every file is written under an exclusive temporary name and renamed; meta.json is\n"
+    "removed first and written last, so its presence means the render is complete. DIR\n"
+    "is checked and locked before the render starts: a second render into it fails at once.\n"
     "\n"
     "options:\n"
     "  -o, --output DIR      output directory (required)\n"
@@ -89,9 +93,10 @@ static const char usage_render[] =
     "  -q, --quiet           print nothing but errors and warnings\n"
     "  -h, --help            show this help\n"
     "\n"
-    "Ctrl-C stops after the current pass and writes what was rendered (meta.json marks it\n"
-    "\"interrupted\"); a second Ctrl-C quits at once (exit 130).\n"
-    "Exit status: 0 done, 1 render or output failure, 2 bad option or scene.\n";
+    "Ctrl-C (or SIGTERM) stops after the current pass and writes what was rendered\n"
+    "(meta.json marks it \"interrupted\"); a second one quits at once (exit 130).\n"
+    "Exit status: 0 done, 1 render or output failure (also DIR not writable or locked),\n"
+    "2 bad option or scene.\n";
 
 static const char usage_info[] =
     "usage: ptpb info SCENE.json [options]\n"
@@ -392,29 +397,37 @@ static int parse_args(int argc, char **argv, int first, struct cli *c, int rende
 }
 
 /* ---------------------------------------------------------------------------------- */
-/* Ctrl-C */
+/* Ctrl-C and SIGTERM */
 
 static volatile int interrupt_flag;
 
-static void on_sigint(int sig)
+/* The first SIGINT or SIGTERM asks the render to stop after the current pass (the
+ * partial result is written, exit 0); a second one of either exits at once (130),
+ * leaving no meta.json (the next render into the directory removes the temporaries). */
+static void on_stop_signal(int sig)
 {
-    (void)sig;
-    static const char first[] = "\nptpb: interrupted; finishing the current pass and writing what was rendered "
-                                "(Ctrl-C again to quit)\n";
+    static const char first_int[] = "\nptpb: interrupted; finishing the current pass and writing what was "
+                                    "rendered (Ctrl-C again to quit)\n";
+    static const char first_term[] = "\nptpb: terminated (SIGTERM); finishing the current pass and writing what "
+                                     "was rendered (a second signal quits)\n";
     if (interrupt_flag)
         _exit(EXIT_INTERRUPTED);
     interrupt_flag = 1;
-    ssize_t n = write(STDERR_FILENO, first, sizeof first - 1);
+    ssize_t n = sig == SIGTERM ? write(STDERR_FILENO, first_term, sizeof first_term - 1)
+                               : write(STDERR_FILENO, first_int, sizeof first_int - 1);
     (void)n;
 }
 
-static void install_sigint(void)
+static void install_stop_signals(void)
 {
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sigint;
+    sa.sa_handler = on_stop_signal;
     sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGINT);
+    sigaddset(&sa.sa_mask, SIGTERM);
     sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -521,7 +534,8 @@ static int render_status_exit(ptpb_status st)
     return 1;
 }
 
-static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_scene *scene, char *cmdline)
+static int write_outputs(const struct cli *c, ptpb_output_dir *dir, const ptpb_film *film, const ptpb_scene *scene,
+                         char *cmdline)
 {
     ptpb_output_options oo;
     ptpb_output_options_default(&oo);
@@ -530,7 +544,7 @@ static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_
     oo.frames_every = c->frames_every;
     oo.command_line = cmdline;
     ptpb_error_clear();
-    if (ptpb_write_outputs(film, scene, &oo, c->out_dir) != PTPB_OK) {
+    if (ptpb_output_dir_write(dir, film, scene, &oo) != PTPB_OK) {
         library_error(NULL);
         return 1;
     }
@@ -543,20 +557,31 @@ static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_
     return 0;
 }
 
+/* The output directory is created, checked and locked before the render starts, and
+ * stays locked until the outputs are written (or the process ends). */
 static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
 {
     ptpb_render_options ro;
     render_options(c, &ro);
-    install_sigint();
+    install_stop_signals();
+    ptpb_output_dir *dir = NULL;
+    ptpb_error_clear();
+    if (ptpb_output_dir_open(c->out_dir, &dir) != PTPB_OK) {
+        library_error(NULL);
+        return 1;
+    }
     ptpb_film *film = NULL;
     ptpb_error_clear();
     ptpb_status st = ptpb_render(scene, &ro, &film);
+    int rc;
     if (st != PTPB_OK) {
         library_error(NULL);
-        return render_status_exit(st);
+        rc = render_status_exit(st);
+    } else {
+        rc = write_outputs(c, dir, film, scene, cmdline);
     }
-    int rc = write_outputs(c, film, scene, cmdline);
     ptpb_film_destroy(film);
+    ptpb_output_dir_close(dir);
     return rc;
 }
 

@@ -69,6 +69,9 @@ int ptpb_scene_rr_depth(const ptpb_scene *scene);
 
 /* Bytes the film of this scene needs (transient cube + steady image + counters). */
 size_t ptpb_scene_film_bytes(const ptpb_scene *scene);
+/* The film this scene renders: width, height (pixels) and time bins (1 for a steady
+ * render); the cube is (height, width, bins, 3). */
+void ptpb_scene_film_dims(const ptpb_scene *scene, int *width, int *height, int *bins);
 
 typedef struct ptpb_render_options {
     int threads;                 /* 0 = the scene's renderer.threads, else all cores */
@@ -125,8 +128,26 @@ typedef struct ptpb_output_options {
 
 void ptpb_output_options_default(ptpb_output_options *opts);
 
-/* Write transient.npy, steady.exr, steady.png, frames/ and meta.json into dir (created
- * if missing). Each file is written under a temporary name and renamed. */
+/* An output directory opened for writing (docs/hardening.md#outputs). Open it BEFORE
+ * rendering: it is created if missing (mkdir -p), checked writable, and locked
+ * (flock on DIR/.ptpb.lock) until ptpb_output_dir_close, so a second writer (another
+ * render, ptpb_write_outputs, Python's save()) into the same directory fails at once
+ * with PTPB_ERR_IO naming it; the temporaries a killed writer left there are removed.
+ * Failures (a path that exists and is not a directory, a read-only or unwritable
+ * directory, the lock held) are PTPB_ERR_IO with the path in the message. The lock dies
+ * with the process. close(NULL) is a no-op. */
+typedef struct ptpb_output_dir ptpb_output_dir;
+ptpb_status ptpb_output_dir_open(const char *dir, ptpb_output_dir **out);
+void ptpb_output_dir_close(ptpb_output_dir *dir);
+
+/* Write transient.npy, steady.exr, steady.png, frames/ and meta.json into an open output
+ * directory. meta.json is removed first and written last: its presence means every other
+ * file is complete and of this render. Each file is written into an exclusive temporary
+ * beside it, fsync'ed and renamed; a failed write (ENOSPC, ...) removes its temporary
+ * and returns PTPB_ERR_IO naming the file, leaving no meta.json. */
+ptpb_status ptpb_output_dir_write(ptpb_output_dir *dir, const ptpb_film *film, const ptpb_scene *scene,
+                                  const ptpb_output_options *opts);
+/* ptpb_output_dir_open + ptpb_output_dir_write + ptpb_output_dir_close. */
 ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene,
                                const ptpb_output_options *opts, const char *dir);
 
@@ -153,6 +174,12 @@ ptpb_status ptpb_exr_read_rgb(const char *path, float **rgb, int *w, int *h);
 ptpb_status ptpb_png_write_rgb8(const char *path, const uint8_t *rgb, int w, int h);
 /* Write size bytes to path atomically (temporary name + rename). */
 ptpb_status ptpb_file_write_atomic(const char *path, const void *data, size_t size);
+/* The temporary file every writer above uses, for a tool whose file another program
+ * writes (ptpb video's ffmpeg): created in path's directory with an unpredictable name
+ * ".NAME.tmp-XXXXXXXXXXXX", O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, mode 0666 less the
+ * umask. On success *fd is open for writing and tmp (size bytes; PATH_MAX + 32 is enough)
+ * holds the name: rename it onto path when complete, or remove it. */
+ptpb_status ptpb_file_create_temp(const char *path, char *tmp, size_t size, int *fd);
 /* The scale that maps the given percentile (e.g. 0.995) of the channel maxima of the
  * non-zero pixels to 1 (1 if all are zero). n_pixels pixels of 3 floats, `stride` floats
  * from one pixel's first channel to the next's. The scale ptpb render uses for PNGs. */

@@ -9,8 +9,9 @@
  *                        WIDTH: the mean radiance over the bin (W sr^-1 m^-2), so a frame
  *                        does not depend on how many bins the window is cut into
  *   meta.json            units, time axis, shape, render statistics, exposure, the command
- *                        line and the effective scene settings; written last, so its
- *                        presence means the other files are complete
+ *                        line and the effective scene settings; removed first and
+ *                        written last, so its presence means the other files are
+ *                        complete and of this render
  *
  * Exposure: steady.png uses scale = 2^exposure_ev * (auto ? auto scale of the steady
  * image : 1). All frame PNGs share ONE scale, computed over all written frames together
@@ -19,7 +20,9 @@
  * frames/ is written only for a windowed film (a steady render has one bin holding all
  * times); frame_NNNN files left there by an earlier render are removed, so frames/
  * always holds exactly this render's frames. Every file goes through the atomic
- * writers (temporary name + rename). */
+ * writers (exclusive temporary + fsync + rename), into a directory opened and locked by
+ * ptpb_output_dir_open (output_dir.c: created, checked writable, locked, stale
+ * temporaries removed); ptpb_write_outputs opens, writes and closes one itself. */
 #include "ptpb.h"
 
 #include <dirent.h>
@@ -36,6 +39,7 @@
 
 #include "core/status.h"
 #include "film/film.h"
+#include "film/output_dir.h"
 #include "film/writers.h"
 #include "scene/scene.h"
 
@@ -61,49 +65,6 @@ static ptpb_status join(char *buf, const char *dir, const char *name)
     return PTPB_OK;
 }
 
-static ptpb_status make_one_dir(const char *path, const char *shown)
-{
-    if (mkdir(path, 0777) == 0)
-        return PTPB_OK;
-    int e = errno;
-    struct stat sb;
-    if (e == EEXIST && stat(path, &sb) == 0 && S_ISDIR(sb.st_mode))
-        return PTPB_OK;
-    if (e == EEXIST)
-        return error_set(PTPB_ERR_IO, "%s: cannot create directory: %s exists and is not a directory", shown, path);
-    return error_set(PTPB_ERR_IO, "%s: cannot create directory: %s", shown, strerror(e));
-}
-
-/* mkdir -p */
-static ptpb_status make_dirs(const char *dir)
-{
-    char path[PATH_MAX];
-    size_t len = strlen(dir);
-    if (len == 0 || len >= sizeof path)
-        return error_set(PTPB_ERR_IO, "'%s': bad output directory name", dir);
-    memcpy(path, dir, len + 1);
-    for (size_t i = 1; i < len; i++) {
-        if (path[i] != '/' || path[i - 1] == '/')
-            continue;
-        path[i] = 0;
-        ptpb_status st = make_one_dir(path, dir);
-        path[i] = '/';
-        if (st != PTPB_OK)
-            return st;
-    }
-    return make_one_dir(path, dir);
-}
-
-/* "frame_" + at least four digits + ".exr" or ".png" */
-static int is_frame_name(const char *name)
-{
-    if (strncmp(name, "frame_", 6) != 0)
-        return 0;
-    const char *p = name + 6;
-    size_t digits = strspn(p, "0123456789");
-    return digits >= 4 && (strcmp(p + digits, ".exr") == 0 || strcmp(p + digits, ".png") == 0);
-}
-
 static int frame_wanted(const char *name, int every, int bins)
 {
     int bin = atoi(name + 6);
@@ -120,7 +81,7 @@ static ptpb_status remove_stale_frames(const char *frames_dir, int every, int bi
     struct dirent *e;
     char path[PATH_MAX];
     while (st == PTPB_OK && (e = readdir(d)) != NULL) {
-        if (!is_frame_name(e->d_name) || frame_wanted(e->d_name, every, bins))
+        if (!output_dir_is_frame_name(e->d_name) || frame_wanted(e->d_name, every, bins))
             continue;
         st = join(path, frames_dir, e->d_name);
         if (st == PTPB_OK && remove(path) != 0 && errno != ENOENT)
@@ -431,7 +392,7 @@ static ptpb_status write_all_frames(const struct ptpb_film *f, const ptpb_output
     char frames_dir[PATH_MAX];
     ptpb_status st = join(frames_dir, dir, "frames");
     if (st == PTPB_OK && every > 0)
-        st = make_one_dir(frames_dir, frames_dir);
+        st = output_dir_make_one(frames_dir, frames_dir);
     if (st == PTPB_OK)
         st = remove_stale_frames(frames_dir, every, f->bins);
     if (st != PTPB_OK || every <= 0)
@@ -457,17 +418,22 @@ static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_optio
     return PTPB_OK;
 }
 
-ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
-                               const char *dir)
+/* The order is the guarantee: meta.json removed, the data files, fsync of the
+ * directories, meta.json, fsync again. */
+ptpb_status ptpb_output_dir_write(ptpb_output_dir *d, const ptpb_film *film, const ptpb_scene *scene,
+                                  const ptpb_output_options *opts)
 {
     ptpb_output_options defaults;
     if (!opts) {
         ptpb_output_options_default(&defaults);
         opts = &defaults;
     }
+    if (!d)
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_output_dir_write: no output directory");
+    const char *dir = output_dir_path(d);
     ptpb_status st = check_args(film, opts, dir);
     if (st == PTPB_OK)
-        st = make_dirs(dir);
+        st = output_dir_begin(d);
     if (st == PTPB_OK)
         st = write_transient(film, dir);
     struct image_buffers b = {NULL, NULL};
@@ -480,7 +446,29 @@ ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, c
         st = write_all_frames(film, opts, &b, dir, &x);
     buffers_free(&b);
     if (st == PTPB_OK)
+        st = output_dir_sync(d);
+    if (st == PTPB_OK)
         st = write_meta(film, scene, opts, &x, dir);
+    if (st == PTPB_OK)
+        st = output_dir_sync(d);
+    return st;
+}
+
+ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
+                               const char *dir)
+{
+    ptpb_output_options defaults;
+    if (!opts) {
+        ptpb_output_options_default(&defaults);
+        opts = &defaults;
+    }
+    ptpb_status st = check_args(film, opts, dir);
+    ptpb_output_dir *d = NULL;
+    if (st == PTPB_OK)
+        st = ptpb_output_dir_open(dir, &d);
+    if (st == PTPB_OK)
+        st = ptpb_output_dir_write(d, film, scene, opts);
+    ptpb_output_dir_close(d);
     return st;
 }
 

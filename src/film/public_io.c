@@ -28,6 +28,11 @@ ptpb_status ptpb_file_write_atomic(const char *path, const void *data, size_t si
     return file_write_atomic(path, data, size);
 }
 
+ptpb_status ptpb_file_create_temp(const char *path, char *tmp, size_t size, int *fd)
+{
+    return file_temp_create(path, tmp, size, fd);
+}
+
 double ptpb_tonemap_auto_scale(const float *rgb, size_t n_pixels, size_t stride, double percentile)
 {
     return tonemap_auto_scale(rgb, n_pixels, stride, percentile);

@@ -2,9 +2,16 @@
  * the OpenEXRCore C API), 8-bit sRGB PNGs (via libpng's simplified API, so no setjmp),
  * and the tone mapping behind the PNGs.
  *
- * Atomicity: every writer opens "<path>.tmp-<pid>", writes, closes (checking the
- * close), and rename()s onto path. On any failure the temporary is removed and the
- * error is PTPB_ERR_IO with the final path in the message; path itself is untouched.
+ * Atomicity and safety: every file is written into a temporary file created by
+ * file_temp_create in the final file's directory, named ".NAME.tmp-XXXXXXXXXXXX" (12
+ * random characters from getentropy) and opened with O_CREAT | O_EXCL | O_NOFOLLOW
+ * (mode 0666 less the umask), so a planted file or symlink is never written through and
+ * the name cannot be guessed in advance. The data is written, flushed, fsync'ed and
+ * closed (every step checked), then the temporary is rename()d onto path. On any failure
+ * (ENOSPC, EFBIG, EIO, ...) the temporary is removed and the error is PTPB_ERR_IO with the
+ * final path in the message; path itself is untouched. Temporaries left by a killed
+ * process are recognised by file_temp_target (also the older "NAME.tmp-PID" form) and
+ * removed by the output directory (film/output_dir.c).
  *
  * .npy (format 1.0): "\x93NUMPY", major 1, minor 0, uint16 LE header length, then an
  * ASCII dict padded with spaces and ended by '\n' so that magic + length + dict is a
@@ -17,11 +24,13 @@
 #include "film/writers.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <openexr.h>
@@ -33,32 +42,126 @@
 #define NPY_MAGIC_LEN 6
 #define NPY_MAX_DIMS 8
 
+#define TEMP_TAG ".tmp-"
+#define TEMP_RANDOM 12 /* random characters in a temporary's name */
+#define TEMP_TRIES 64
+
 /* ---------------------------------------------------------------------------------- */
-/* Temporary file + rename */
+/* Temporary files */
+
+static const char temp_alphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+
+static uint64_t mix64(uint64_t z)
+{
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+/* TEMP_RANDOM characters of the alphabet: from getentropy, or (should it fail) from
+ * the clock, the pid, a counter and an address, mixed. */
+static void temp_random(char out[TEMP_RANDOM])
+{
+    unsigned char bytes[TEMP_RANDOM];
+    if (getentropy(bytes, sizeof bytes) != 0) {
+        static _Thread_local uint64_t counter;
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        uint64_t z = mix64((uint64_t)ts.tv_nsec ^ (uint64_t)ts.tv_sec << 30 ^ (uint64_t)getpid() << 48 ^
+                           (uint64_t)(uintptr_t)&counter ^ ++counter);
+        for (int i = 0; i < TEMP_RANDOM; i++, z = mix64(z + 0x9e3779b97f4a7c15ULL))
+            bytes[i] = (unsigned char)z;
+    }
+    for (int i = 0; i < TEMP_RANDOM; i++)
+        out[i] = temp_alphabet[bytes[i] % (sizeof temp_alphabet - 1)];
+}
+
+/* tmp = DIR/.NAME.tmp- followed by TEMP_RANDOM placeholders; *random points at them. */
+static ptpb_status temp_pattern(char *tmp, size_t size, const char *path, char **rnd)
+{
+    const char *slash = strrchr(path, '/');
+    const char *name = slash ? slash + 1 : path;
+    int dir_len = slash ? (int)(slash - path + 1) : 0;
+    if (!*name)
+        return error_set(PTPB_ERR_IO, "%s: not a file name", path);
+    int n = snprintf(tmp, size, "%.*s.%s" TEMP_TAG "%.*s", dir_len, path, name, TEMP_RANDOM, "XXXXXXXXXXXXXXXX");
+    if (n < 0 || (size_t)n >= size || (size_t)n >= PATH_MAX)
+        return error_set(PTPB_ERR_IO, "%s: path too long", path);
+    *rnd = tmp + n - TEMP_RANDOM;
+    return PTPB_OK;
+}
+
+ptpb_status file_temp_create(const char *path, char *tmp, size_t size, int *fd)
+{
+    char *rnd = NULL;
+    *fd = -1;
+    ptpb_status st = temp_pattern(tmp, size, path, &rnd);
+    if (st != PTPB_OK)
+        return st;
+    for (int i = 0; i < TEMP_TRIES; i++) {
+        temp_random(rnd);
+        *fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+        if (*fd >= 0)
+            return PTPB_OK;
+        if (errno != EEXIST)
+            break;
+    }
+    int e = errno;
+    tmp[0] = 0;
+    return error_set(PTPB_ERR_IO, "%s: cannot create a temporary file beside it: %s", path, strerror(e));
+}
+
+/* "frame_0003.png" for ".frame_0003.png.tmp-AbCdEfGhIjKl" (this writer) and for
+ * "frame_0003.png.tmp-12345" (the "NAME.tmp-PID" of earlier versions); else NULL. */
+const char *file_temp_target(const char *entry, char *name, size_t size)
+{
+    const char *tag = strstr(entry, TEMP_TAG);
+    while (tag && strstr(tag + 1, TEMP_TAG))
+        tag = strstr(tag + 1, TEMP_TAG);
+    if (!tag || tag == entry)
+        return NULL;
+    const char *suffix = tag + strlen(TEMP_TAG);
+    size_t n = strlen(suffix);
+    int current = entry[0] == '.' && n == TEMP_RANDOM && strspn(suffix, temp_alphabet) == n;
+    int legacy = n > 0 && strspn(suffix, "0123456789") == n;
+    const char *start = current ? entry + 1 : entry;
+    if ((!current && !legacy) || tag <= start || (size_t)(tag - start) >= size)
+        return NULL;
+    memcpy(name, start, (size_t)(tag - start));
+    name[tag - start] = 0;
+    return name;
+}
+
+/* fsync then close fd (both checked); errno is set on failure. */
+static int sync_close(int fd)
+{
+    int rc = fsync(fd) != 0 && errno != EINVAL && errno != EROFS ? -1 : 0;
+    int e = errno;
+    if (close(fd) != 0 && rc == 0)
+        return -1;
+    errno = e;
+    return rc;
+}
 
 struct atomic_file {
     char tmp[PATH_MAX + 32];
     FILE *f;
 };
 
-static ptpb_status tmp_name(char *tmp, size_t size, const char *path)
-{
-    int n = snprintf(tmp, size, "%s.tmp-%ld", path, (long)getpid());
-    if (n < 0 || (size_t)n >= size)
-        return error_set(PTPB_ERR_IO, "%s: path too long", path);
-    return PTPB_OK;
-}
-
 static ptpb_status atomic_open(struct atomic_file *a, const char *path)
 {
+    int fd;
     a->f = NULL;
-    ptpb_status st = tmp_name(a->tmp, sizeof a->tmp, path);
+    ptpb_status st = file_temp_create(path, a->tmp, sizeof a->tmp, &fd);
     if (st != PTPB_OK)
         return st;
-    a->f = fopen(a->tmp, "wb");
-    if (!a->f)
-        return error_set(PTPB_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
-    return PTPB_OK;
+    a->f = fdopen(fd, "wb");
+    if (a->f)
+        return PTPB_OK;
+    int e = errno;
+    close(fd);
+    remove(a->tmp);
+    return error_set(PTPB_ERR_IO, "%s: cannot create: %s", path, strerror(e));
 }
 
 /* Close (if open) and remove the temporary; errno is preserved. */
@@ -101,6 +204,8 @@ static ptpb_status atomic_commit(struct atomic_file *a, const char *path)
 {
     errno = 0;
     if (fflush(a->f) != 0 || ferror(a->f))
+        return io_error(a, path, "write failed");
+    if (fsync(fileno(a->f)) != 0 && errno != EINVAL && errno != EROFS)
         return io_error(a, path, "write failed");
     FILE *f = a->f;
     a->f = NULL;
@@ -421,20 +526,45 @@ static exr_result_t exr_write_pixels(exr_context_t ctxt, const float *rgb, int w
     return rv;
 }
 
+/* OpenEXRCore writes through this into the temporary's descriptor (pwrite at offset). */
+static int64_t exr_write_fd(exr_const_context_t ctxt, void *user, const void *buffer, uint64_t size, uint64_t offset,
+                            exr_stream_error_func_ptr_t error_cb)
+{
+    int fd = *(const int *)user;
+    const char *p = buffer;
+    uint64_t done = 0;
+    while (done < size) {
+        ssize_t n = pwrite(fd, p + done, (size_t)(size - done), (off_t)(offset + done));
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            int e = n < 0 ? errno : EIO;
+            error_cb(ctxt, EXR_ERR_WRITE_IO, "write failed: %s", strerror(e));
+            errno = e;
+            return -1;
+        }
+        done += (uint64_t)n;
+    }
+    return (int64_t)done;
+}
+
 ptpb_status exr_write_rgb(const char *path, const float *rgb, int w, int h)
 {
     if (!rgb || w <= 0 || h <= 0)
         return error_set(PTPB_ERR_ARGUMENT, "%s: EXR: bad image %d x %d", path, w, h);
     char tmp[PATH_MAX + 32];
-    ptpb_status st = tmp_name(tmp, sizeof tmp, path);
+    int fd;
+    ptpb_status st = file_temp_create(path, tmp, sizeof tmp, &fd);
     if (st != PTPB_OK)
         return st;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = exr_on_error;
+    init.user_data = &fd;
+    init.write_fn = exr_write_fd;
     exr_context_t ctxt = NULL;
     exr_message[0] = 0;
     errno = 0;
-    exr_result_t rv = exr_start_write(&ctxt, tmp, EXR_WRITE_FILE_DIRECTLY, &init);
+    exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_define_part(ctxt, w, h);
     if (rv == EXR_ERR_SUCCESS)
@@ -444,6 +574,11 @@ ptpb_status exr_write_rgb(const char *path, const float *rgb, int w, int h)
     if (rv == EXR_ERR_SUCCESS && fin != EXR_ERR_SUCCESS) {
         rv = fin;
         saved = errno;
+    }
+    if (sync_close(fd) != 0 && rv == EXR_ERR_SUCCESS) {
+        int e = errno;
+        remove(tmp);
+        return error_set(PTPB_ERR_IO, "%s: write failed: %s", path, strerror(e));
     }
     if (rv != EXR_ERR_SUCCESS) {
         remove(tmp);

@@ -1,7 +1,8 @@
 /* writers.h - image and array writers: NumPy .npy (format 1.0, float32, C order),
  * OpenEXR through OpenEXRCore (RGB float32), PNG through libpng (8-bit sRGB), and the
- * tone mapping used for PNGs. Every writer writes to "<path>.tmp-<pid>" and renames it
- * to path on success, so no half-written file is ever left under the final name. */
+ * tone mapping used for PNGs. Every writer writes into a temporary file made by
+ * file_temp_create (exclusive, unpredictable name, beside path), fsyncs it and renames
+ * it to path on success, so no half-written file is ever left under the final name. */
 #ifndef PTPB_FILM_WRITERS_H
 #define PTPB_FILM_WRITERS_H
 
@@ -29,5 +30,16 @@ void tonemap_srgb8(const float *rgb, size_t n_pixels, size_t stride, double scal
 
 /* Write a whole text buffer atomically (temporary name + rename). */
 ptpb_status file_write_atomic(const char *path, const void *data, size_t size);
+
+/* Create the temporary file for path: in path's directory, named ".NAME.tmp-" and 12
+ * random characters, opened for writing with O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC
+ * (mode 0666 less the umask). On success *fd is open and tmp (size bytes, PATH_MAX + 32
+ * is enough) holds the name: rename it onto path when complete, or remove it. On failure
+ * PTPB_ERR_IO naming path, *fd = -1. Thread safe. */
+ptpb_status file_temp_create(const char *path, char *tmp, size_t size, int *fd);
+/* If `entry` (a directory entry's name) is a temporary of a file NAME, as
+ * file_temp_create names them or as earlier versions did ("NAME.tmp-PID"), copy NAME
+ * into name (size bytes) and return it; else NULL. */
+const char *file_temp_target(const char *entry, char *name, size_t size);
 
 #endif

@@ -135,6 +135,13 @@ size_t ptpb_scene_film_bytes(const ptpb_scene *scene)
     return film_bytes(scene->camera.width, scene->camera.height, scene->transient.bins);
 }
 
+void ptpb_scene_film_dims(const ptpb_scene *scene, int *width, int *height, int *bins)
+{
+    *width = scene->camera.width;
+    *height = scene->camera.height;
+    *bins = scene->transient.enabled ? scene->transient.bins : 1;
+}
+
 /* ---------------------------------------------------------------- ptpb info */
 
 static const char *medium_name(const struct ptpb_scene *s, int m)
