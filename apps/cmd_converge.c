@@ -5,7 +5,9 @@
  * of MSE against iterations, the MSE of each method at the latest time all reached
  * (equal time), and writes PREFIX.csv, PREFIX_iterations.png and PREFIX_time.png.
  *
- * The reference is a float32 (H, W, T, 3) .npy (e.g. a render's transient.npy), or is
+ * The reference is a float32 (H, W, T, 3) .npy (e.g. a render's transient.npy) of the
+ * scene's film shape exactly (checked before any render: the same element count in
+ * another shape is refused, exit 2), or is
  * rendered with the reference path tracer at --reference-spp samples per pixel and
  * saved as PREFIX_reference/ for reuse. A method other than the scene's own (and the
  * reference) gets a fresh integrator block {type, max_bounces, rr_depth} with the
@@ -79,6 +81,7 @@ struct converge_cli {
     double time_s; /* --time: equal-time mode (renderer.timeout), 0 = off */
     char native[64]; /* the scene's own integrator */
     int max_bounces, rr_depth; /* the scene's, kept by every method and the reference */
+    int width, height, bins;   /* the scene's film: the reference must be (H, W, T, 3) */
     long long seed;
 };
 
@@ -237,7 +240,23 @@ static void render_options(const struct converge_cli *c, ptpb_render_options *o)
     o->quiet = 1;
 }
 
-/* The reference: read it, or render it with the path tracer and save it. */
+struct shape_text {
+    char s[200];
+};
+
+/* "(a, b, c)" */
+static struct shape_text shape_text(int ndim, const size_t *shape)
+{
+    struct shape_text t;
+    size_t len = (size_t)snprintf(t.s, sizeof t.s, "(");
+    for (int i = 0; i < ndim && i < 8; i++)
+        len += (size_t)snprintf(t.s + len, sizeof t.s - len, "%s%zu", i ? ", " : "", shape[i]);
+    snprintf(t.s + len, sizeof t.s - len, ")");
+    return t;
+}
+
+/* The reference: read it (its shape must be the scene's film), or render it with the
+ * path tracer and save it. */
 static int reference(const struct converge_cli *c, const char *prefix, float **ref, size_t *cells)
 {
     if (c->reference) {
@@ -249,6 +268,11 @@ static int reference(const struct converge_cli *c, const char *prefix, float **r
         *cells = 1;
         for (int i = 0; i < ndim; i++)
             *cells *= shape[i];
+        if (ndim != 4 || shape[0] != (size_t)c->height || shape[1] != (size_t)c->width ||
+            shape[2] != (size_t)c->bins || shape[3] != 3)
+            return tool_fail(CMD, TOOL_EXIT_USAGE,
+                             "%s: the reference's shape %s is not the scene's film (%d, %d, %d, 3) = (H, W, T, 3)",
+                             c->reference, shape_text(ndim, shape).s, c->height, c->width, c->bins);
         return 0;
     }
     const char *sets[MAX_SETS + 1];
@@ -465,6 +489,7 @@ int cmd_converge(int argc, char **argv)
     snprintf(c.native, sizeof c.native, "%s", ptpb_scene_integrator(scene));
     c.max_bounces = ptpb_scene_max_bounces(scene);
     c.rr_depth = ptpb_scene_rr_depth(scene);
+    ptpb_scene_film_dims(scene, &c.width, &c.height, &c.bins);
     ptpb_scene_destroy(scene);
     if (!c.n_methods) {
         c.methods[0] = c.native;

@@ -13,9 +13,12 @@
  *
  * The frames go as PNGs into a temporary directory (mkdtemp under $TMPDIR or /tmp),
  * ffmpeg (found on PATH, started with posix_spawn, no shell) encodes them with libx264,
- * yuv420p, into OUT.tmp-PID, which is renamed to OUT on success. The temporary files are
- * removed in every case. */
+ * yuv420p, into the library's exclusive temporary beside OUT (ptpb_file_create_temp:
+ * ".OUT.tmp-RANDOM", O_EXCL | O_NOFOLLOW), handed to ffmpeg as descriptor 3
+ * (/dev/fd/3), fsync'ed and renamed to OUT on success. The temporary files are removed
+ * in every case. */
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
 #include <spawn.h>
@@ -182,18 +185,36 @@ static int find_program(const char *name, char *out, size_t size)
     return 0;
 }
 
-static int run_ffmpeg(const char *ffmpeg, const struct video *v, int fps, const char *tmp_out)
+/* ffmpeg writes the video into descriptor 3 (the temporary, opened exclusively by
+ * ptpb_file_create_temp), named /dev/fd/3 so that it never opens a path of its own; where
+ * /dev/fd is missing, into the temporary's name. */
+#define VIDEO_FD 3
+
+static int spawn_ffmpeg(const char *ffmpeg, char *const *args, int fd, pid_t *pid)
 {
-    char rate[16], pattern[PATH_MAX];
+    posix_spawn_file_actions_t fa;
+    int err = posix_spawn_file_actions_init(&fa);
+    if (!err)
+        err = posix_spawn_file_actions_adddup2(&fa, fd, VIDEO_FD);
+    if (!err)
+        err = posix_spawn(pid, ffmpeg, &fa, NULL, args, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    return err;
+}
+
+static int run_ffmpeg(const char *ffmpeg, const struct video *v, int fps, const char *tmp_out, int fd)
+{
+    char rate[16], pattern[PATH_MAX], target[PATH_MAX + 32];
     snprintf(rate, sizeof rate, "%d", fps);
     snprintf(pattern, sizeof pattern, "%s/frame_%%05d.png", v->tmpdir);
+    snprintf(target, sizeof target, "%s", access("/dev/fd", X_OK) == 0 ? "/dev/fd/3" : tmp_out);
     char *const args[] = {(char *)"ffmpeg", (char *)"-nostdin", (char *)"-hide_banner", (char *)"-loglevel",
                           (char *)"error", (char *)"-y", (char *)"-framerate", rate, (char *)"-i", pattern,
                           (char *)"-c:v", (char *)"libx264", (char *)"-pix_fmt", (char *)"yuv420p", (char *)"-crf",
                           (char *)"18", (char *)"-movflags", (char *)"+faststart", (char *)"-f", (char *)"mp4",
-                          (char *)tmp_out, NULL};
+                          target, NULL};
     pid_t pid;
-    int err = posix_spawn(&pid, ffmpeg, NULL, NULL, args, environ);
+    int err = spawn_ffmpeg(ffmpeg, args, fd, &pid);
     if (err)
         return tool_fail(CMD, 1, "cannot start %s: %s", ffmpeg, strerror(err));
     int status;
@@ -207,11 +228,24 @@ static int run_ffmpeg(const char *ffmpeg, const struct video *v, int fps, const 
     return tool_fail(CMD, 1, "ffmpeg was killed by signal %d", WTERMSIG(status));
 }
 
+/* Into an exclusive temporary beside out, fsync'ed, then renamed onto out. */
 static int encode(const char *ffmpeg, const struct video *v, const struct video_cli *c, const char *out)
 {
     char tmp_out[PATH_MAX + 32];
-    snprintf(tmp_out, sizeof tmp_out, "%s.tmp-%ld", out, (long)getpid());
-    int rc = run_ffmpeg(ffmpeg, v, c->fps, tmp_out);
+    int fd;
+    ptpb_error_clear();
+    if (ptpb_file_create_temp(out, tmp_out, sizeof tmp_out, &fd) != PTPB_OK)
+        return tool_library_error(CMD, 1);
+    if (fd == VIDEO_FD) { /* dup2 onto itself would keep O_CLOEXEC */
+        int moved = fcntl(fd, F_DUPFD_CLOEXEC, VIDEO_FD + 1);
+        close(fd);
+        fd = moved;
+    }
+    int rc = fd < 0 ? tool_fail(CMD, 1, "%s: %s", tmp_out, strerror(errno)) : run_ffmpeg(ffmpeg, v, c->fps, tmp_out, fd);
+    if (!rc && fsync(fd) != 0 && errno != EINVAL)
+        rc = tool_fail(CMD, 1, "%s: write failed: %s", out, strerror(errno));
+    if (fd >= 0 && close(fd) != 0 && !rc)
+        rc = tool_fail(CMD, 1, "%s: write failed: %s", out, strerror(errno));
     if (!rc && rename(tmp_out, out) != 0)
         rc = tool_fail(CMD, 1, "%s: cannot rename the finished video into place: %s", out, strerror(errno));
     if (rc)

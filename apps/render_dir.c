@@ -1,7 +1,11 @@
 /* render_dir.c - reading a render directory for the tools (render_dir.h). meta.json
  * gives the time axis ("time": t_min_ns, t_max_ns, bins, bin_width_ns, unwarp,
- * windowed); transient.npy must have shape (H, W, bins, 3). meta.json's "shape" is
- * checked against the cube when present. */
+ * windowed) and the cube's "shape" [H, W, T, 3]; transient.npy must have exactly that
+ * shape, with T = time.bins (else exit 2, naming both). meta.json is written last by
+ * ptpb render (docs/hardening.md#outputs), so it is stat'ed before it is read and again
+ * after the cube is read: a different file (or none) means a render replaced the
+ * directory's contents meanwhile, and the load fails (exit 1) rather than pair one
+ * render's meta.json with another's cube. */
 #include "render_dir.h"
 
 #include <errno.h>
@@ -10,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <cjson/cJSON.h>
 
@@ -57,6 +62,25 @@ static int read_time_axis(struct render_dir *r, const cJSON *meta, const char *c
     return 0;
 }
 
+/* meta.json's "shape": four non-negative integers, the last 3. */
+static int read_shape(struct render_dir *r, const cJSON *meta, const char *cmd)
+{
+    const cJSON *sh = cJSON_GetObjectItemCaseSensitive(meta, "shape");
+    int ok = cJSON_IsArray(sh) && cJSON_GetArraySize(sh) == 4;
+    for (int i = 0; ok && i < 4; i++) {
+        const cJSON *v = cJSON_GetArrayItem(sh, i);
+        ok = cJSON_IsNumber(v) && v->valuedouble >= 0 && v->valuedouble <= INT_MAX &&
+             v->valuedouble == floor(v->valuedouble);
+        if (ok)
+            r->meta_shape[i] = (size_t)v->valuedouble;
+    }
+    if (!ok || r->meta_shape[3] != 3 || r->meta_shape[2] != (size_t)r->bins)
+        return tool_fail(cmd, TOOL_EXIT_USAGE,
+                         "%s/meta.json: \"shape\" must be [H, W, %d, 3] (time.bins = %d), as ptpb render writes it",
+                         r->path, r->bins, r->bins);
+    return 0;
+}
+
 static void read_extras(struct render_dir *r, const cJSON *meta)
 {
     const cJSON *integ = cJSON_GetObjectItemCaseSensitive(meta, "integrator");
@@ -83,6 +107,8 @@ static int read_meta(struct render_dir *r, const char *cmd)
     }
     int rc = read_time_axis(r, meta, cmd);
     if (!rc)
+        rc = read_shape(r, meta, cmd);
+    if (!rc)
         read_extras(r, meta);
     cJSON_Delete(meta);
     return rc;
@@ -101,22 +127,48 @@ static int read_cube(struct render_dir *r, const char *cmd)
     ptpb_status st = ptpb_npy_read_f32(path, &r->cube, &ndim, shape);
     if (st != PTPB_OK)
         return tool_library_error(cmd, st == PTPB_ERR_MEMORY ? 1 : TOOL_EXIT_USAGE);
-    if (ndim != 4 || shape[3] != 3 || shape[2] != (size_t)r->bins || shape[0] == 0 || shape[1] == 0 ||
-        shape[0] > INT_MAX || shape[1] > INT_MAX)
-        return tool_fail(cmd, TOOL_EXIT_USAGE, "%s: expected shape (H, W, %d, 3) as meta.json says, got %d dims",
-                         path, r->bins, ndim);
+    const size_t *m = r->meta_shape;
+    if (ndim != 4 || shape[0] != m[0] || shape[1] != m[1] || shape[2] != m[2] || shape[3] != m[3]) {
+        char got[96] = "";
+        size_t len = 0;
+        for (int i = 0; i < ndim && i < 8 && len < sizeof got - 24; i++)
+            len += (size_t)snprintf(got + len, sizeof got - len, "%s%zu", i ? ", " : "", shape[i]);
+        return tool_fail(cmd, TOOL_EXIT_USAGE, "%s: shape (%s) disagrees with meta.json's shape [%zu, %zu, %zu, %zu]",
+                         path, got, m[0], m[1], m[2], m[3]);
+    }
+    if (shape[0] == 0 || shape[1] == 0)
+        return tool_fail(cmd, TOOL_EXIT_USAGE, "%s: an empty image (%zu x %zu pixels)", path, shape[1], shape[0]);
     r->height = (int)shape[0];
     r->width = (int)shape[1];
     return 0;
+}
+
+/* Identity of DIR/meta.json (device, inode, size, mtime); 0 when it cannot be stat'ed. */
+static int meta_identity(const struct render_dir *r, struct stat *sb)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/meta.json", r->path);
+    return stat(path, sb) == 0;
+}
+
+static int same_file(const struct stat *a, const struct stat *b)
+{
+    return a->st_dev == b->st_dev && a->st_ino == b->st_ino && a->st_size == b->st_size &&
+           a->st_mtim.tv_sec == b->st_mtim.tv_sec && a->st_mtim.tv_nsec == b->st_mtim.tv_nsec;
 }
 
 int render_dir_load(struct render_dir *r, const char *dir, const char *cmd)
 {
     memset(r, 0, sizeof *r);
     r->path = dir;
+    struct stat before, after;
+    int known = meta_identity(r, &before);
     int rc = read_meta(r, cmd);
     if (!rc)
         rc = read_cube(r, cmd);
+    if (!rc && known && (!meta_identity(r, &after) || !same_file(&before, &after)))
+        rc = tool_fail(cmd, 1, "%s: meta.json changed while the render was read (a render writing into it?); "
+                       "try again when it has finished", dir);
     if (rc)
         render_dir_fini(r);
     return rc;

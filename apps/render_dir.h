@@ -16,6 +16,7 @@ struct render_dir {
     const char *path;               /* borrowed: the directory as given */
     char label[RENDER_DIR_LABEL];   /* the directory's name, or --labels */
     int width, height, bins;
+    size_t meta_shape[4];           /* meta.json's "shape", checked against the cube */
     double t_min_ns, t_max_ns, bin_ns;
     int unwarp;
     char integrator[64];            /* "" when meta.json does not say */
@@ -23,9 +24,11 @@ struct render_dir {
     float *cube;                    /* (H, W, T, 3); owned */
 };
 
-/* Read dir/meta.json and dir/transient.npy. A steady render (no time window) is refused.
- * On failure prints one line "ptpb: CMD: DIR: ..." and returns the exit code (2 for a
- * directory that is not a usable render, 1 when out of memory); 0 on success. */
+/* Read dir/meta.json and dir/transient.npy. A steady render (no time window) is refused,
+ * and so is a cube whose shape is not meta.json's "shape" (H, W, time.bins, 3). On
+ * failure prints one line "ptpb: CMD: DIR: ..." and returns the exit code (2 for a
+ * directory that is not a usable render, 1 when out of memory or when meta.json changed
+ * while it was read, i.e. a render was writing the directory); 0 on success. */
 int render_dir_load(struct render_dir *r, const char *dir, const char *cmd);
 void render_dir_fini(struct render_dir *r);
 

@@ -1,10 +1,15 @@
 /* test_writers.c - the writers round-trip: .npy (bytes of the header, shape and values
  * exact), OpenEXR read back through OpenEXRCore (float values exact, multi-chunk image),
  * PNG read back through libpng (pixels == tonemap_srgb8), tone-mapping numbers,
- * atomicity (no "*.tmp-*" left; a failed write leaves nothing), and the outputs driver
- * on a small hand-made film (files present, frames = bin / bin width, meta.json). */
+ * atomicity (no "*.tmp-*" left; a failed write leaves nothing), the temporaries
+ * (exclusive, unpredictable names, never written through a planted symlink at the old
+ * predictable name, recognised when stale), the output directory (a second open of a
+ * locked directory fails, no lock file left, stale temporaries removed, a failed write
+ * leaves no meta.json), and the outputs driver on a small hand-made film (files
+ * present, frames = bin / bin width, meta.json). */
 #include <dirent.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,6 +27,7 @@
 #include "check.h"
 #include "core/status.h"
 #include "film/film.h"
+#include "film/output_dir.h"
 #include "film/writers.h"
 
 static char tmpdir[256];
@@ -411,6 +417,153 @@ static void test_outputs(void)
 
 /* ---------------------------------------------------------------------------------- */
 
+static int read_text(const char *path, char *buf, size_t size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, size - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    return (int)n;
+}
+
+static void test_temp_files(void)
+{
+    char a[PATH_MAX + 32], b[PATH_MAX + 32], prefix[600];
+    int fa, fb;
+    mode_t mask = umask(022);
+    CHECK(file_temp_create(tpath("x.bin"), a, sizeof a, &fa) == PTPB_OK && fa >= 0);
+    CHECK(file_temp_create(tpath("x.bin"), b, sizeof b, &fb) == PTPB_OK && fb >= 0);
+    umask(mask);
+    snprintf(prefix, sizeof prefix, "%s/.x.bin.tmp-", tmpdir);
+    size_t pl = strlen(prefix);
+    CHECK(strncmp(a, prefix, pl) == 0 && strlen(a + pl) == 12 && strcmp(a, b) != 0);
+    struct stat sb;
+    CHECK(lstat(a, &sb) == 0 && S_ISREG(sb.st_mode) && (sb.st_mode & 0777) == 0644);
+    char name[64];
+    const char *slash = strrchr(a, '/');
+    CHECK(slash && file_temp_target(slash + 1, name, sizeof name) && strcmp(name, "x.bin") == 0);
+    close(fa);
+    close(fb);
+    remove(a);
+    remove(b);
+
+    CHECK(file_temp_target("meta.json.tmp-4242", name, sizeof name) && strcmp(name, "meta.json") == 0);
+    CHECK(file_temp_target(".frame_0003.png.tmp-AbCdEfGhIj09", name, sizeof name) &&
+          strcmp(name, "frame_0003.png") == 0);
+    CHECK(!file_temp_target("meta.json.tmp-42a", name, sizeof name));
+    CHECK(!file_temp_target(".meta.json.tmp-short", name, sizeof name));
+    CHECK(!file_temp_target("notes.txt", name, sizeof name));
+    CHECK(!file_temp_target(".tmp-123", name, sizeof name));
+
+    /* Issue 14 row 9: a symlink planted at the old predictable temporary name
+     * "NAME.tmp-PID" is not written through by any writer. */
+    CHECK(file_write_atomic(tpath("victim"), "keep", 4) == PTPB_OK);
+    const char *names[4] = {"s.npy", "s.exr", "s.png", "s.txt"};
+    char link[600];
+    for (int i = 0; i < 4; i++) {
+        snprintf(link, sizeof link, "%s/%s.tmp-%ld", tmpdir, names[i], (long)getpid());
+        CHECK(symlink(tpath("victim"), link) == 0);
+    }
+    float px[3] = {1, 2, 3};
+    uint8_t px8[3] = {1, 2, 3};
+    size_t shape[1] = {3};
+    CHECK(npy_write_f32(tpath("s.npy"), px, 1, shape) == PTPB_OK);
+    CHECK(exr_write_rgb(tpath("s.exr"), px, 1, 1) == PTPB_OK);
+    CHECK(png_write_rgb8(tpath("s.png"), px8, 1, 1) == PTPB_OK);
+    CHECK(file_write_atomic(tpath("s.txt"), "new", 3) == PTPB_OK);
+    char buf[64];
+    CHECK(read_text(tpath("victim"), buf, sizeof buf) == 4 && strcmp(buf, "keep") == 0);
+    for (int i = 0; i < 4; i++) {
+        snprintf(link, sizeof link, "%s/%s.tmp-%ld", tmpdir, names[i], (long)getpid());
+        remove(link);
+        remove(tpath(names[i]));
+    }
+    remove(tpath("victim"));
+}
+
+static void plant(const char *dir, const char *name)
+{
+    char p[600];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    FILE *f = fopen(p, "wb");
+    CHECK(f != NULL);
+    if (f)
+        fclose(f);
+}
+
+static int exists_in(const char *dir, const char *name)
+{
+    char p[600];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    return file_exists(p);
+}
+
+static void test_output_dir(void)
+{
+    const char *dir = tpath("locked");
+    char frames[600];
+    snprintf(frames, sizeof frames, "%s/frames", dir);
+    ptpb_output_dir *d = NULL, *d2 = NULL;
+    CHECK(ptpb_output_dir_open(dir, &d) == PTPB_OK && d);
+    CHECK(exists_in(dir, ".ptpb.lock"));
+    /* Issue 14 row 7: a second writer into a locked directory fails at once. */
+    ptpb_error_clear();
+    CHECK(ptpb_output_dir_open(dir, &d2) == PTPB_ERR_IO && !d2);
+    CHECK(strstr(ptpb_error_message(), dir) && strstr(ptpb_error_message(), "another render"));
+    struct ptpb_film *f = make_film(6, 4, 3);
+    ptpb_output_options o;
+    ptpb_output_options_default(&o);
+    ptpb_error_clear();
+    CHECK(ptpb_write_outputs(f, NULL, &o, dir) == PTPB_ERR_IO);
+    CHECK(!exists_in(dir, "meta.json") && !exists_in(dir, "transient.npy"));
+    CHECK(ptpb_output_dir_write(d, f, NULL, &o) == PTPB_OK);
+    CHECK(exists_in(dir, "meta.json") && exists_in(frames, "frame_0002.png"));
+    ptpb_output_dir_close(d);
+    CHECK(!exists_in(dir, ".ptpb.lock"));
+
+    /* Issue 14 row 12: the temporaries a killed writer left are removed by the next open,
+     * nothing else. */
+    plant(dir, ".transient.npy.tmp-AbCdEfGhIjKl");
+    plant(dir, "meta.json.tmp-4242");
+    plant(frames, ".frame_0001.exr.tmp-ZZZZZZZZZZZZ");
+    plant(frames, "frame_0002.png.tmp-77");
+    plant(dir, "notes.txt.tmp-12");
+    plant(dir, "keep.txt");
+    CHECK(ptpb_output_dir_open(dir, &d) == PTPB_OK);
+    CHECK(!exists_in(dir, ".transient.npy.tmp-AbCdEfGhIjKl") && !exists_in(dir, "meta.json.tmp-4242"));
+    CHECK(!exists_in(frames, ".frame_0001.exr.tmp-ZZZZZZZZZZZZ") && !exists_in(frames, "frame_0002.png.tmp-77"));
+    CHECK(exists_in(dir, "notes.txt.tmp-12") && exists_in(dir, "keep.txt") && exists_in(dir, "meta.json"));
+
+    /* Issue 14 row 8: a write that fails part-way (here frame_0001.png cannot be
+     * replaced: a directory holds its name) leaves no meta.json, no temporary. */
+    char blocker[700];
+    snprintf(blocker, sizeof blocker, "%s/frame_0001.png", frames);
+    remove(blocker);
+    CHECK(mkdir(blocker, 0777) == 0);
+    ptpb_error_clear();
+    CHECK(ptpb_output_dir_write(d, f, NULL, &o) == PTPB_ERR_IO);
+    CHECK(strstr(ptpb_error_message(), "frame_0001.png") != NULL);
+    CHECK(!exists_in(dir, "meta.json"));
+    CHECK(count_tmp_files(dir) == 1 && count_tmp_files(frames) == 0); /* notes.txt.tmp-12 */
+    rmdir(blocker);
+    CHECK(ptpb_output_dir_write(d, f, NULL, &o) == PTPB_OK && exists_in(dir, "meta.json"));
+    ptpb_output_dir_close(d);
+
+    /* Issue 14 row 13: a path that is a file, or under one, is refused when opened. */
+    ptpb_error_clear();
+    CHECK(ptpb_output_dir_open(tpath("locked/keep.txt"), &d) == PTPB_ERR_IO && !d);
+    CHECK(strstr(ptpb_error_message(), "keep.txt") && strstr(ptpb_error_message(), "not a directory"));
+    ptpb_error_clear();
+    CHECK(ptpb_output_dir_open(tpath("locked/keep.txt/sub"), &d) == PTPB_ERR_IO && !d);
+    ptpb_error_clear();
+    ptpb_output_dir_close(NULL);
+    free_film(f);
+}
+
+/* ---------------------------------------------------------------------------------- */
+
 static void remove_tree(const char *path)
 {
     char cmd[600];
@@ -432,6 +585,8 @@ int main(void)
     test_png();
     test_tonemap();
     test_atomic();
+    test_temp_files();
+    test_output_dir();
     test_outputs();
     remove_tree(tmpdir);
     return check_summary("test_writers");
