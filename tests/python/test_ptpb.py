@@ -225,6 +225,25 @@ def test_save_load_round_trip(tmp_path):
     assert not back.interrupted
 
 
+def test_save_respects_the_output_lock(tmp_path):
+    """save() takes the output directory's lock, as ptpb render does (issue 14 row 7)."""
+    import fcntl
+    r = ptpb.render(TINY, seed=5)
+    out = tmp_path / "busy"
+    out.mkdir()
+    with open(out / ".ptpb.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # a render is writing here
+        with pytest.raises(OSError, match="another render"):
+            r.save(out)
+        assert not (out / "meta.json").exists()
+    os.unlink(out / ".ptpb.lock")
+    (out / ".meta.json.tmp-AbCdEfGhIjKl").write_text("stale")
+    r.save(out)
+    assert (out / "meta.json").is_file()
+    assert not list(out.glob("*.tmp-*")) and not list(out.glob(".*.tmp-*"))
+    assert not (out / ".ptpb.lock").exists()
+
+
 def test_load_refuses_disagreeing_meta(tmp_path):
     ptpb.render(TINY).save(tmp_path)
     meta_path = tmp_path / "meta.json"
