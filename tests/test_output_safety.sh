@@ -33,10 +33,11 @@ render() { "$ptpb" render "$tmp/plane.json" --no-progress --quiet "$@"; }
 render_bg() { exec "$ptpb" render "$tmp/plane.json" --no-progress --quiet "$@"; }
 temps() { find "$1" -name '*.tmp-*' | sort; }
 
-# Wait (at most 20 s) until a render holds DIR's lock.
+# Wait (at most 20 s) until a render holds DIR's lock: its lock file exists (created just
+# before flock is taken; probing it with flock(1) could take the lock from the render).
 wait_locked() {
     for _ in $(seq 200); do
-        if [ -e "$1/.ptpb.lock" ] && ! flock -n "$1/.ptpb.lock" true 2>/dev/null; then return 0; fi
+        if [ -e "$1/.ptpb.lock" ]; then sleep 0.2; return 0; fi
         sleep 0.1
     done
     return 1
