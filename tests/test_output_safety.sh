@@ -53,6 +53,18 @@ bash -c 'for f in transient.npy steady.exr steady.png meta.json frames/frame_000
     && ok || bad "render with planted symlinks failed"
 [ "$(cat "$tmp/victim")" = precious ] && ok || bad "a planted symlink was written through: $(head -c 40 "$tmp/victim" | od -c | head -2)"
 [ -z "$(temps "$tmp/sym")" ] && ok || bad "planted temporaries left: $(temps "$tmp/sym")"
+# ... nor by the tools (video hands ffmpeg its temporary; streak's PNG)
+render -o "$tmp/symtools" && ok || bad "render for the tools failed"
+printf 'precious' > "$tmp/victim2"
+if command -v ffmpeg >/dev/null; then
+    bash -c 'ln -s "$2" "$1/video.mp4.tmp-$$"; exec "$3" video "$1" >/dev/null' _ "$tmp/symtools" "$tmp/victim2" "$ptpb" \
+        && ok || bad "video with a planted symlink failed"
+    [ "$(cat "$tmp/victim2")" = precious ] && [ -s "$tmp/symtools/video.mp4" ] && ok \
+        || bad "ptpb video wrote through a planted symlink"
+fi
+bash -c 'ln -s "$2" "$1/streak_y0.png.tmp-$$"; exec "$3" streak "$1" --row 0 >/dev/null' _ "$tmp/symtools" "$tmp/victim2" \
+    "$ptpb" && ok || bad "streak with a planted symlink failed"
+[ "$(cat "$tmp/victim2")" = precious ] && ok || bad "ptpb streak wrote through a planted symlink"
 # the final name as a symlink: replaced by the file, the target untouched
 ln -sf "$tmp/victim" "$tmp/sym/transient.npy"
 render -o "$tmp/sym" && ok || bad "render over a symlinked transient.npy failed"
