@@ -26,6 +26,17 @@ if(PTPB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# libFuzzer targets (tests/fuzz, `make fuzz`): clang only; everything is instrumented.
+option(PTPB_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(PTPB_FUZZ AND NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+  message(WARNING "PTPB_FUZZ needs clang (libFuzzer); the fuzz targets are not built")
+  set(PTPB_FUZZ OFF)
+endif()
+if(PTPB_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(OpenMP REQUIRED)
 find_package(embree 3 REQUIRED)
@@ -79,6 +90,9 @@ target_include_directories(bench_peer PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 # The Python module and its test (python/CMakeLists.txt); not in the sanitizer build (an
 # ASan-built extension does not load into an uninstrumented python).
 option(PTPB_PYTHON_MODULE "Build the Python module when python3 headers and numpy are found" ON)
-if(PTPB_PYTHON_MODULE AND NOT PTPB_SANITIZE)
+if(PTPB_PYTHON_MODULE AND NOT PTPB_SANITIZE AND NOT PTPB_FUZZ)
   add_subdirectory(python)
+endif()
+if(PTPB_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -22,6 +22,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <openexr.h>
@@ -310,6 +312,16 @@ static int read_npy_header(FILE *f, char **dict)
 
 static ptpb_status read_npy_data(FILE *f, const char *path, size_t n, float **data)
 {
+    /* the shape must fit the file before anything is allocated for it */
+    struct stat sb;
+    long at = ftell(f);
+    *data = NULL;
+    if (fstat(fileno(f), &sb) != 0 || at < 0)
+        return error_set(PTPB_ERR_IO, "%s: cannot read .npy data: %s", path, strerror(errno));
+    uint64_t left = sb.st_size > at ? (uint64_t)(sb.st_size - at) : 0;
+    if (n > left / sizeof(float))
+        return error_set(PTPB_ERR_IO, "%s: truncated .npy data: the header's shape needs %zu floats, the file "
+                                      "holds %llu", path, n, (unsigned long long)(left / sizeof(float)));
     *data = malloc(n ? n * sizeof(float) : 1);
     if (!*data)
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory reading %zu floats", path, n);
@@ -329,9 +341,20 @@ ptpb_status npy_read_f32(const char *path, float **data, int *ndim, size_t shape
 {
     *data = NULL;
     *ndim = 0;
-    FILE *f = fopen(path, "rb");
-    if (!f)
+    /* O_NONBLOCK: a FIFO does not block the open; only regular files are read */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    struct stat sb;
+    if (fd < 0)
         return error_set(PTPB_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        close(fd);
+        return error_set(PTPB_ERR_IO, "%s: cannot read: not a regular file", path);
+    }
+    FILE *f = fdopen(fd, "rb");
+    if (!f) {
+        close(fd);
+        return error_set(PTPB_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    }
     char *dict;
     ptpb_status st = PTPB_OK;
     int ok = read_npy_header(f, &dict) && parse_dict(dict, ndim, shape);

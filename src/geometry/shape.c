@@ -14,6 +14,13 @@
  * (tri_cdf) with u3, a point in it by the square-root warp of (u1, u2); a sphere point
  * by z = 1 - 2 u1, phi = 2 pi u2. Either way the density is 1 / area.
  *
+ * Meshes: the file is read and checked by mesh_file.c (complete PLY header, every declared
+ * value present, indices in range, finite vertices: assimp is not safe on such input),
+ * then parsed by assimp from memory with aiProcess_ValidateDataStructure; the result is
+ * checked again (indices against each mesh's vertex count, finite vertices, counts that
+ * fit an int) before anything uses it. assimp's messages are shown without what they
+ * quote from the file.
+ *
  * Building or loading overwrites the triangle arrays without freeing them (so a shape
  * whose arrays were never set is fine); shape_fini frees them. On failure they are NULL.
  *
@@ -31,6 +38,7 @@
 #include <string.h>
 
 #include "core/status.h"
+#include "geometry/mesh_file.h"
 
 static double det3(const mat4 *m)
 {
@@ -187,18 +195,27 @@ ptpb_status shape_build_analytic(struct shape *s)
 }
 
 /* Vertices and triangle faces (other faces, points and lines, are skipped) of all
- * meshes of the file. */
-static void count_mesh(const struct aiScene *sc, long *n_verts, long *n_tris)
+ * meshes of the file; 0 when a mesh lacks its arrays or the counts do not fit. */
+static int count_mesh(const struct aiScene *sc, long *n_verts, long *n_tris)
 {
     *n_verts = *n_tris = 0;
+    if (sc->mNumMeshes && !sc->mMeshes)
+        return 0;
     for (unsigned m = 0; m < sc->mNumMeshes; m++) {
         const struct aiMesh *mesh = sc->mMeshes[m];
+        if (!mesh || (mesh->mNumVertices && !mesh->mVertices) || (mesh->mNumFaces && !mesh->mFaces))
+            return 0;
         *n_verts += mesh->mNumVertices;
         for (unsigned f = 0; f < mesh->mNumFaces; f++)
-            *n_tris += mesh->mFaces[f].mNumIndices == 3;
+            *n_tris += mesh->mFaces[f].mNumIndices == 3 && mesh->mFaces[f].mIndices;
+        if (*n_verts > INT_MAX / 3 || *n_tris > INT_MAX / 3)
+            return 0;
     }
+    return 1;
 }
 
+/* Copy the triangles and the world-space vertices; every index is checked against its
+ * mesh's vertex count and every vertex must be finite (also after the transform). */
 static ptpb_status copy_mesh(struct shape *s, const struct aiScene *sc, const char *path)
 {
     int v = 0, t = 0;
@@ -206,7 +223,7 @@ static ptpb_status copy_mesh(struct shape *s, const struct aiScene *sc, const ch
         const struct aiMesh *mesh = sc->mMeshes[m];
         for (unsigned f = 0; f < mesh->mNumFaces; f++) {
             const struct aiFace *face = &mesh->mFaces[f];
-            if (face->mNumIndices != 3)
+            if (face->mNumIndices != 3 || !face->mIndices)
                 continue;
             for (int k = 0; k < 3; k++) {
                 if (face->mIndices[k] >= mesh->mNumVertices)
@@ -217,7 +234,13 @@ static ptpb_status copy_mesh(struct shape *s, const struct aiScene *sc, const ch
         }
         for (unsigned i = 0; i < mesh->mNumVertices; i++, v++) {
             const struct aiVector3D *p = &mesh->mVertices[i];
+            if (!isfinite(p->x) || !isfinite(p->y) || !isfinite(p->z))
+                return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: vertex %d is not finite", path, v);
             set_vertex(s, v, v3(p->x, p->y, p->z));
+            const float *w = s->verts + 3 * (size_t)v;
+            if (!isfinite(w[0]) || !isfinite(w[1]) || !isfinite(w[2]))
+                return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: vertex %d is out of float range after the "
+                                                 "transform", path, v);
         }
     }
     return PTPB_OK;
@@ -237,19 +260,66 @@ static void drop_degenerate(struct shape *s)
     s->n_tris = kept;
 }
 
-ptpb_status shape_load_mesh(struct shape *s, const char *path)
+/* assimp's message without what it may quote from the file: printable ASCII only, quoted
+ * spans ('...', "...", <...>) left out, at most 100 characters. */
+static void sanitize_message(const char *in, char *out, size_t size)
 {
-    clear_tris(s);
-    const struct aiScene *sc = aiImportFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                                      aiProcess_PreTransformVertices);
-    if (!sc)
-        return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: %s", path, aiGetErrorString());
+    size_t n = 0;
+    char close = 0;
+    for (; in && *in && n + 4 < size && n < 100; in++) {
+        char ch = *in;
+        if (close) {
+            if (ch == close) {
+                close = 0;
+                memcpy(out + n, "...", 3);
+                n += 3;
+            }
+            continue;
+        }
+        if (ch == '\'' || ch == '"' || ch == '<') {
+            close = ch == '<' ? '>' : ch;
+            continue;
+        }
+        out[n++] = ch >= 0x20 && ch < 0x7f ? ch : '?';
+    }
+    out[n] = 0;
+    if (n == 0)
+        snprintf(out, size, "assimp gave no reason");
+}
+
+static ptpb_status import_mesh(struct shape *s, const struct mesh_file *mf, const char *path)
+{
+    const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                           aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices;
+    const struct aiScene *sc =
+        aiImportFileFromMemory(mf->data, (unsigned)mf->size, flags, mf->format == MESH_PLY ? "ply" : "obj");
+    if (!sc) {
+        char why[128];
+        sanitize_message(aiGetErrorString(), why, sizeof why);
+        return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: %s", path, why);
+    }
     long n_verts, n_tris;
-    count_mesh(sc, &n_verts, &n_tris);
-    ptpb_status st = alloc_tris(s, n_verts, n_tris);
+    ptpb_status st = PTPB_OK;
+    if (!count_mesh(sc, &n_verts, &n_tris))
+        st = error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: too many vertices or triangles, or missing arrays",
+                       path);
+    if (!st)
+        st = alloc_tris(s, n_verts, n_tris);
     if (!st)
         st = copy_mesh(s, sc, path);
     aiReleaseImport(sc);
+    return st;
+}
+
+ptpb_status shape_load_mesh(struct shape *s, const char *path)
+{
+    clear_tris(s);
+    struct mesh_file mf;
+    ptpb_status st = mesh_file_read(path, &mf);
+    if (st)
+        return st;
+    st = import_mesh(s, &mf, path);
+    mesh_file_fini(&mf);
     if (st) {
         shape_fini(s);
         return st;

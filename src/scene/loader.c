@@ -981,6 +981,9 @@ static ptpb_status syntax_error(const char *path, const char *text, const char *
     while (*end && *end != '\n' && *end != '\r' && end - pos < 16)
         end++;
     snprintf(near, sizeof near, "%.*s", (int)(end - from), from);
+    for (char *c = near; *c; c++) /* no control character reaches the terminal */
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            *c = '?';
     const char *rest = pos;
     while (*rest == ' ' || *rest == '\t' || *rest == '\n' || *rest == '\r')
         rest++;
