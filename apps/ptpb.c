@@ -86,6 +86,8 @@ static const char usage_render[] =
     "  --memory-limit GIB    refuse a film larger than GIB GiB (gibibytes, 2^30 bytes),\n"
     "                        GIB > 0 (default: half of the physical memory)\n"
     "  --no-progress         no progress bar (it is shown only when stderr is a terminal)\n"
+    "  --allow-outside       let the scene read files (meshes) by absolute paths or outside\n"
+    "                        its directory (default: relative paths inside it only)\n"
     "  -q, --quiet           print nothing but errors and warnings\n"
     "  -h, --help            show this help\n"
     "\n"
@@ -102,6 +104,7 @@ static const char usage_info[] =
     "options:\n"
     "  --set KEY.PATH=VALUE  override a scene setting before it is read (as for render);\n"
     "                        may be repeated\n"
+    "  --allow-outside       let the scene read files outside its directory (as for render)\n"
     "  -h, --help            show this help\n"
     "\n"
     "Exit status: 0 done, 2 bad option or scene.\n";
@@ -202,6 +205,7 @@ struct cli {
     int frames_every;
     double memory_gib;
     int no_progress, quiet, help;
+    int allow_outside;
 };
 
 /* The value of option `name` (current argument): after '=' or the next argument. */
@@ -325,6 +329,8 @@ static int render_flag_option(const char *arg, struct cli *c, int *handled)
         return flag(arg, &c->no_progress, 1);
     if (is_option(arg, "--quiet", "-q"))
         return flag(arg, &c->quiet, 1);
+    if (is_option(arg, "--allow-outside", NULL))
+        return flag(arg, &c->allow_outside, 1);
     *handled = 0;
     return 0;
 }
@@ -358,6 +364,9 @@ static int scan_one(struct scanner *sc, struct cli *c, int render)
         rc = option_value(sc, "--set", &v);
         if (!rc)
             rc = take_set(c, v);
+    } else if (is_option(arg, "--allow-outside", NULL)) {
+        handled = 1;
+        rc = flag(arg, &c->allow_outside, 1);
     } else {
         handled = is_option(arg, "--help", "-h");
         rc = handled ? flag(arg, &c->help, 1) : 0;
@@ -454,7 +463,13 @@ static char *join_command_line(int argc, char **argv)
 static int load_scene(const struct cli *c, ptpb_scene **scene)
 {
     ptpb_error_clear();
-    if (ptpb_scene_load(c->scene, c->sets, c->n_sets, stderr, scene) != PTPB_OK) {
+    ptpb_load_options lo;
+    ptpb_load_options_default(&lo);
+    lo.overrides = c->sets;
+    lo.n_overrides = c->n_sets;
+    lo.warn_stream = stderr;
+    lo.allow_outside = c->allow_outside;
+    if (ptpb_scene_load_with(c->scene, NULL, &lo, scene) != PTPB_OK) {
         library_error(c->scene);
         return EXIT_USAGE;
     }

@@ -58,6 +58,23 @@ typedef struct ptpb_scene_text {
 ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const *overrides, int n_overrides,
                                  FILE *warn_stream, ptpb_scene **out);
 
+/* Files a scene names (a mesh's "file") are relative paths inside the scene's directory
+ * (text: base_dir); absolute paths, ".." that climbs out and symbolic links that lead
+ * out are refused unless allow_outside (docs/scene-format.md, "File paths"). The two
+ * calls above use the defaults (ptpb_load_options_default: no overrides, stderr, 0). */
+typedef struct ptpb_load_options {
+    const char *const *overrides; /* n_overrides strings "key.path=value", as above */
+    int n_overrides;
+    FILE *warn_stream;            /* NULL = stderr */
+    int allow_outside;            /* nonzero: files anywhere (`--allow-outside`) */
+} ptpb_load_options;
+
+void ptpb_load_options_default(ptpb_load_options *opts);
+/* Load the scene file `path`, or (path NULL) the scene `text`, with opts (NULL = the
+ * defaults). Ownership of *out as for ptpb_scene_load. */
+ptpb_status ptpb_scene_load_with(const char *path, const ptpb_scene_text *text, const ptpb_load_options *opts,
+                                 ptpb_scene **out);
+
 /* Print a human-readable summary of the scene (objects, settings, film memory). */
 void ptpb_scene_print_info(const ptpb_scene *scene, FILE *stream);
 

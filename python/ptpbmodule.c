@@ -2,7 +2,7 @@
  * arrays. A CPython extension over include/ptpb.h only (like the CLI, apps/ptpb.c);
  * docs/python.md is the user's reference.
  *
- *   ptpb.render(scene, *, threads=None, seed=None, set=None, progress=None) -> Result
+ *   ptpb.render(scene, *, threads=None, seed=None, set=None, progress=None, allow_outside=False) -> Result
  *   ptpb.load(dir) -> Result                  a render directory read back
  *   Result: .transient (H, W, T, 3) float32, .steady (H, W, 3) float64 (from
  *           steady.exr, float32 precision, when loaded), .times (T,) bin centres in ns, .meta (dict, as meta.json),
@@ -352,24 +352,29 @@ struct load_call {
     ptpb_scene_text text;      /* else this */
     const struct overrides *o;
     FILE *warn;
+    int allow_outside;         /* render(allow_outside=True) */
 };
 
 static ptpb_status load_now(const struct load_call *c, ptpb_scene **out)
 {
-    if (c->path)
-        return ptpb_scene_load(c->path, c->o->items, c->o->n, c->warn, out);
-    return ptpb_scene_load_text(&c->text, c->o->items, c->o->n, c->warn, out);
+    ptpb_load_options lo;
+    ptpb_load_options_default(&lo);
+    lo.overrides = c->o->items;
+    lo.n_overrides = c->o->n;
+    lo.warn_stream = c->warn;
+    lo.allow_outside = c->allow_outside;
+    return ptpb_scene_load_with(c->path, c->path ? NULL : &c->text, &lo, out);
 }
 
 /* Load scene (dict, JSON str, or path) with the overrides; warnings become UserWarnings. */
-static ptpb_scene *load_scene(PyObject *scene, const struct overrides *o)
+static ptpb_scene *load_scene(PyObject *scene, const struct overrides *o, int allow_outside)
 {
     PyObject *text = scene_text(scene), *path = NULL;
     if (!text && PyErr_Occurred())
         return NULL;
     if (!text && !PyUnicode_FSConverter(scene, &path))
         return NULL;
-    struct load_call c = {path ? PyBytes_AS_STRING(path) : NULL, {NULL, "<scene>", NULL}, o, NULL};
+    struct load_call c = {path ? PyBytes_AS_STRING(path) : NULL, {NULL, "<scene>", NULL}, o, NULL, allow_outside};
     if (text && !(c.text.text = PyUnicode_AsUTF8(text))) {
         Py_DECREF(text);
         return NULL;
@@ -570,9 +575,11 @@ static PyObject *render_scene(ptpb_scene *scene, const struct render_args *a, Py
 
 static PyObject *py_render(PyObject *self, PyObject *args, PyObject *kw)
 {
-    static char *names[] = {"scene", "threads", "seed", "set", "progress", NULL};
+    static char *names[] = {"scene", "threads", "seed", "set", "progress", "allow_outside", NULL};
     PyObject *scene, *threads = NULL, *seed = NULL, *set = NULL, *progress = NULL;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|$OOOO:render", names, &scene, &threads, &seed, &set, &progress))
+    int allow_outside = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|$OOOOp:render", names, &scene, &threads, &seed, &set, &progress,
+                                     &allow_outside))
         return NULL;
     if (progress == Py_None)
         progress = NULL;
@@ -586,7 +593,7 @@ static PyObject *py_render(PyObject *self, PyObject *args, PyObject *kw)
     struct overrides o;
     ptpb_scene *s = NULL;
     if (overrides_init(&o, set) == 0)
-        s = load_scene(scene, &o);
+        s = load_scene(scene, &o, allow_outside);
     overrides_fini(&o);
     return s ? render_scene(s, &a, progress) : NULL;
 }
@@ -751,12 +758,13 @@ static PyObject *py_load(PyObject *self, PyObject *arg)
 
 static PyMethodDef module_methods[] = {
     {"render", (PyCFunction)(void (*)(void))py_render, METH_VARARGS | METH_KEYWORDS,
-     "render(scene, *, threads=None, seed=None, set=None, progress=None)\n--\n\n"
+     "render(scene, *, threads=None, seed=None, set=None, progress=None, allow_outside=False)\n--\n\n"
      "Render scene (a dict, a JSON string or a path to a scene file) and return a Result.\n"
      "threads: worker threads (default: the scene's renderer.threads, else all cores);\n"
      "seed: random seed (default: renderer.seed); set: overrides as for `ptpb render --set`,\n"
      "a dict {\"camera.resolution\": [32, 32]} or a list [\"renderer.spp=16\"];\n"
-     "progress: progress(done, total), called as the render advances.\n"
+     "progress: progress(done, total), called as the render advances; allow_outside: let the\n"
+     "scene read files (meshes) by absolute paths or outside its directory (as --allow-outside).\n"
      "Raises SceneError for a scene that does not load; KeyboardInterrupt (with .result,\n"
      "the partial render) on Ctrl-C."},
     {"load", (PyCFunction)py_load, METH_O,

@@ -1,4 +1,5 @@
-/* status.c - per-thread first-error message and warnings. */
+/* status.c - per-thread first-error message and warnings. A message never holds a control
+ * character (each becomes '?'): values quoted from a file cannot drive the terminal. */
 #include "core/status.h"
 
 #include <stdarg.h>
@@ -16,6 +17,9 @@ ptpb_status error_set(ptpb_status status, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(message, sizeof message, fmt, ap);
     va_end(ap);
+    for (char *c = message; *c; c++) /* a value quoted from input may hold control characters */
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            *c = '?';
     pending = 1;
     return status;
 }

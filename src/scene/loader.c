@@ -23,6 +23,7 @@
 #include "core/status.h"
 #include "integrators/integrator.h"
 #include "scene/scene.h"
+#include "scene/scene_path.h"
 
 #define TRY(expr)                                                                        \
     do {                                                                                 \
@@ -36,6 +37,7 @@ struct loader {
     const char *file;  /* the scene path, for messages */
     int bsdf_cap;      /* capacity of s->bsdfs */
     int default_bsdf;  /* index of the default lambert, -1 until a primitive needs it */
+    int allow_outside; /* files may lie outside the scene's directory (scene_path.h) */
 };
 
 static const char *const medium_types[] = {"homogeneous", NULL};
@@ -659,15 +661,21 @@ static ptpb_status load_mesh_file(struct loader *L, struct params *p, struct sha
     TRY(params_string(p, "file", NULL, &file));
     if (!file)
         return params_error(p, "file", "missing (required for a mesh)");
-    if (file[0] == '/' || !L->s->dir[0])
-        snprintf(full, sizeof full, "%s", file);
-    else
-        snprintf(full, sizeof full, "%s/%s", L->s->dir, file);
+    const char *refused = scene_path_resolve(L->s->dir, file, L->allow_outside, full, sizeof full);
+    if (refused)
+        return params_error(p, "file", "refused \"%.200s\": %s", file, refused);
     FILE *f = fopen(full, "rb");
     if (!f)
         return params_error(p, "file", "cannot read mesh \"%s\": %s", full, strerror(errno));
     fclose(f);
-    return shape_load_mesh(sh, full);
+    ptpb_status st = shape_load_mesh(sh, full);
+    if (st == PTPB_ERR_SCENE) { /* the message names the mesh; put the scene and key before it */
+        char why[1024];
+        snprintf(why, sizeof why, "%s", ptpb_error_message());
+        ptpb_error_clear();
+        return params_error(p, "file", "%s", why);
+    }
+    return st;
 }
 
 static ptpb_status shape_light(struct loader *L, struct params *p, int index, rgb value,
@@ -1192,6 +1200,7 @@ static ptpb_status interpret(struct loader *L)
  * and reading relative mesh paths from base_dir ("" = the working directory). */
 struct scene_source {
     const char *path, *text, *base_dir;
+    int allow_outside;
 };
 
 static ptpb_status load(const struct scene_source *src, const char *const *overrides, int n_overrides,
@@ -1205,7 +1214,7 @@ static ptpb_status load(const struct scene_source *src, const char *const *overr
     TRY(src->text ? parse_text(path, src->text, &s->root) : parse_file(path, &s->root));
     for (int i = 0; i < n_overrides; i++)
         TRY(apply_override(s->root, overrides[i]));
-    struct loader L = {s, s->path, 0, -1};
+    struct loader L = {s, s->path, 0, -1, src->allow_outside};
     return interpret(&L);
 }
 
@@ -1235,8 +1244,33 @@ static ptpb_status load_scene(const struct scene_source *src, const char *const 
 ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int n_overrides,
                             FILE *warn_stream, ptpb_scene **out)
 {
-    struct scene_source src = {path, NULL, NULL};
+    struct scene_source src = {path, NULL, NULL, 0};
     return load_scene(&src, overrides, n_overrides, warn_stream, out);
+}
+
+void ptpb_load_options_default(ptpb_load_options *opts)
+{
+    memset(opts, 0, sizeof *opts);
+}
+
+ptpb_status ptpb_scene_load_with(const char *path, const ptpb_scene_text *text, const ptpb_load_options *opts,
+                                 ptpb_scene **out)
+{
+    ptpb_load_options none;
+    if (!opts) {
+        ptpb_load_options_default(&none);
+        opts = &none;
+    }
+    if (!path && (!text || !text->text)) {
+        if (out)
+            *out = NULL;
+        return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load_with: no path and no text");
+    }
+    struct scene_source src = {path, NULL, NULL, opts->allow_outside};
+    if (!path)
+        src = (struct scene_source){text->name ? text->name : "<scene>", text->text, text->base_dir,
+                                    opts->allow_outside};
+    return load_scene(&src, opts->overrides, opts->n_overrides, opts->warn_stream, out);
 }
 
 ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const *overrides, int n_overrides,
@@ -1247,6 +1281,6 @@ ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const 
             *out = NULL;
         return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load_text: no text");
     }
-    struct scene_source src = {text->name ? text->name : "<scene>", text->text, text->base_dir};
+    struct scene_source src = {text->name ? text->name : "<scene>", text->text, text->base_dir, 0};
     return load_scene(&src, overrides, n_overrides, warn_stream, out);
 }
