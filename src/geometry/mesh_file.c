@@ -6,7 +6,9 @@
  * "property list COUNT_TYPE ITEM_TYPE NAME", "end_header"); then the data is walked
  * entry by entry, so a count that the file cannot hold, data cut short, a list count past
  * the end, a non-finite x, y or z or a face index outside [0, vertex count) is found
- * before assimp sees the file. Every element has at least one property, so each entry
+ * before assimp sees the file. Counts are first checked against the bytes left (each
+ * entry takes at least its scalars' and list counts' bytes, in ASCII two characters a
+ * value). Every element has at least one property, so each entry
  * takes at least one byte and the walk is linear in the file size. ASCII entries are one
  * line each with exactly their values (a stricter reading than assimp's: whatever passes
  * here means the same to assimp).
@@ -53,6 +55,8 @@ static ptpb_status read_fd(int fd, const char *path, struct mesh_file *m)
     if ((uint64_t)st.st_size > MESH_FILE_MAX_BYTES)
         return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: %lld bytes, more than the limit of %zu", path,
                          (long long)st.st_size, MESH_FILE_MAX_BYTES);
+    if (st.st_size == 0)
+        return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: an empty file", path);
     size_t size = (size_t)st.st_size, n = 0;
     m->data = malloc(size + 1);
     if (!m->data)
@@ -529,8 +533,36 @@ static ptpb_status ascii_entry(struct ply_walk *w, const struct ply_element *e)
     return PTPB_OK;
 }
 
+/* The fewest bytes an entry of e takes: binary, each scalar's size and each list's count;
+ * ASCII, two characters (a digit and a separator) per value. */
+static uint64_t min_entry_bytes(const struct ply_element *e, enum ply_format f)
+{
+    uint64_t n = 0;
+    for (int k = 0; k < e->n_props; k++)
+        n += f == PLY_ASCII ? 2 : ply_type_size(e->props[k].is_list ? e->props[k].count_type : e->props[k].type);
+    return n;
+}
+
+/* Refuse declared counts the rest of the file cannot hold, before walking them. */
+static ptpb_status ply_check_counts(const struct ply_walk *w)
+{
+    uint64_t need = 0, have = w->c.size - w->c.pos, n;
+    for (int i = 0; i < w->h->n_elements; i++) {
+        const struct ply_element *e = &w->h->el[i];
+        if (!size_mul(e->count, min_entry_bytes(e, w->h->format), &n) || !size_add(need, n, &need) ||
+            need > have + (w->h->format == PLY_ASCII)) /* ASCII: the last line may lack its "\n" */
+            return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: the PLY header declares more entries than the "
+                                             "file's %llu bytes of data can hold (file cut short?)", w->what,
+                             (unsigned long long)have);
+    }
+    return PTPB_OK;
+}
+
 static ptpb_status ply_walk_data(struct ply_walk *w)
 {
+    ptpb_status st0 = ply_check_counts(w);
+    if (st0)
+        return st0;
     for (w->element = 0; w->element < w->h->n_elements; w->element++) {
         const struct ply_element *e = &w->h->el[w->element];
         for (w->entry = 0; w->entry < e->count; w->entry++) {

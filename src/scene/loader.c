@@ -14,10 +14,12 @@
  * Ry(-y) Rx(x) Rz(z) for standard right-handed axis rotations; then "position".
  * Invariant: on any error the partial scene is destroyed and *out stays NULL. */
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "core/params.h"
 #include "core/status.h"
@@ -664,10 +666,10 @@ static ptpb_status load_mesh_file(struct loader *L, struct params *p, struct sha
     const char *refused = scene_path_resolve(L->s->dir, file, L->allow_outside, full, sizeof full);
     if (refused)
         return params_error(p, "file", "refused \"%.200s\": %s", file, refused);
-    FILE *f = fopen(full, "rb");
-    if (!f)
+    int fd = open(full, O_RDONLY | O_NONBLOCK); /* O_NONBLOCK: a FIFO does not hang here */
+    if (fd < 0)
         return params_error(p, "file", "cannot read mesh \"%s\": %s", full, strerror(errno));
-    fclose(f);
+    close(fd);
     ptpb_status st = shape_load_mesh(sh, full);
     if (st == PTPB_ERR_SCENE) { /* the message names the mesh; put the scene and key before it */
         char why[1024];
