@@ -4,7 +4,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_SCENE ?= scenes/cornell_fog.json
 DEMO_OUT ?= out/demo
 
-.PHONY: all deps build native demo test test-sanitize bench bench-native clean python
+.PHONY: all deps build native demo test test-sanitize bench bench-native clean python fuzz fuzz-build
 
 all: build
 
@@ -36,6 +36,20 @@ test-sanitize: deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
 	cmake --build build-sanitize -j $(JOBS)
 	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
+	@if tools/fuzz.sh --check; then $(MAKE) --no-print-directory fuzz-build && tools/fuzz.sh $(FUZZ_SECONDS); \
+	else echo "make test-sanitize: no clang with libFuzzer; the fuzz run is skipped (make fuzz installs it)"; fi
+
+# libFuzzer targets (tests/fuzz, docs/hardening.md): clang, in build-fuzz/; run them
+# with tools/fuzz.sh [SECONDS]. test-sanitize runs each FUZZ_SECONDS when clang is there.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@tools/deps.sh clang libomp-dev
+	@$(MAKE) --no-print-directory fuzz-build
+	@echo "Built build-fuzz/fuzz_{scene,mesh,render_dir}; run them: tools/fuzz.sh [SECONDS] (default 60 each)"
+
+fuzz-build:
+	cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_FUZZ=ON -DPTPB_WERROR=OFF
+	cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_mesh fuzz_render_dir
 
 # The Python module (python/, docs/python.md): build/python/ptpb*.so, for the python3 that
 # has numpy (CMake picks it; see python/CMakeLists.txt). Use: PYTHONPATH=build/python.
@@ -52,4 +66,4 @@ bench-native: native
 	bench/run.sh build-native
 
 clean:
-	rm -rf $(BUILD) build-sanitize build-native
+	rm -rf $(BUILD) build-sanitize build-native build-fuzz

@@ -51,12 +51,14 @@ const char cmd_converge_usage[] =
     "  --fit-from K           fit the slope over iterations >= K (default 4)\n"
     "  --set key.path=VALUE   override a scene key (repeatable), for every run\n"
     "  --threads N, --seed N  as for ptpb render\n"
+    "  --allow-outside        let the scene read files outside its directory (as for render)\n"
     "  -o, --output PREFIX    output prefix (default converge)\n"
     "  -h, --help             show this help\n"
     "\n"
     "Exit status: 0 done, 1 render or write failure, 2 bad option or scene.\n";
 
-enum { OPT_REF = 1, OPT_REF_SPP, OPT_METHODS, OPT_ITER, OPT_TIME, OPT_FIT, OPT_SET, OPT_THREADS, OPT_SEED, OPT_OUT, OPT_HELP };
+enum { OPT_REF = 1, OPT_REF_SPP, OPT_METHODS, OPT_ITER, OPT_TIME, OPT_FIT, OPT_SET, OPT_THREADS, OPT_SEED, OPT_OUT, OPT_HELP,
+       OPT_OUTSIDE };
 
 static const struct tool_option options[] = {
     {"--reference", NULL, 1, OPT_REF},   {"--reference-spp", NULL, 1, OPT_REF_SPP},
@@ -65,6 +67,7 @@ static const struct tool_option options[] = {
     {"--time", NULL, 1, OPT_TIME},
     {"--threads", NULL, 1, OPT_THREADS}, {"--seed", NULL, 1, OPT_SEED},
     {"--output", "-o", 1, OPT_OUT},      {"--help", "-h", 0, OPT_HELP},
+    {"--allow-outside", NULL, 0, OPT_OUTSIDE},
     {NULL, NULL, 0, 0},
 };
 
@@ -75,7 +78,7 @@ struct converge_cli {
     int n_methods;
     const char *sets[MAX_SETS];
     int n_sets;
-    int reference_spp, iterations, iterations_set, fit_from, threads, seed_set, help;
+    int reference_spp, iterations, iterations_set, fit_from, threads, seed_set, help, allow_outside;
     double time_s; /* --time: equal-time mode (renderer.timeout), 0 = off */
     char native[64]; /* the scene's own integrator */
     int max_bounces, rr_depth; /* the scene's, kept by every method and the reference */
@@ -144,6 +147,7 @@ static int option(void *ctx, int id, const char *v)
     }
     case OPT_OUT: c->prefix = v; return 0;
     case OPT_HELP: c->help = 1; return 0;
+    case OPT_OUTSIDE: c->allow_outside = 1; return 0;
     }
     return tool_usage_error(CMD, "unexpected option");
 }
@@ -223,7 +227,13 @@ static int method_overrides(const struct converge_cli *c, const char *method, in
 static int load(const struct converge_cli *c, const char *const *sets, int n, FILE *warn, ptpb_scene **s)
 {
     ptpb_error_clear();
-    if (ptpb_scene_load(c->scene, sets, n, warn, s) != PTPB_OK)
+    ptpb_load_options lo;
+    ptpb_load_options_default(&lo);
+    lo.overrides = sets;
+    lo.n_overrides = n;
+    lo.warn_stream = warn;
+    lo.allow_outside = c->allow_outside;
+    if (ptpb_scene_load_with(c->scene, NULL, &lo, s) != PTPB_OK)
         return tool_library_error(CMD, TOOL_EXIT_USAGE);
     return 0;
 }

@@ -5,6 +5,8 @@
 set -eu
 # ffmpeg: `ptpb video` and its test (ffprobe); chromium: the HTML viewer's browser test;
 # python3-dev, python3-pytest: the Python module (make python) and its test.
+# Optional, installed by `make fuzz` only (tools/deps.sh clang libomp-dev): clang with
+# libFuzzer and its OpenMP, for the fuzz targets of tests/fuzz.
 pkgs="build-essential cmake pkg-config libembree-dev libcjson-dev libopenexr-dev libassimp-dev libpng-dev python3 python3-numpy ffmpeg chromium python3-dev python3-pytest $*"
 missing=""
 for p in $pkgs; do

@@ -6,7 +6,8 @@
  * "property list COUNT_TYPE ITEM_TYPE NAME", "end_header"); then the data is walked
  * entry by entry, so a count that the file cannot hold, data cut short, a list count past
  * the end, a non-finite x, y or z or a face index outside [0, vertex count) is found
- * before assimp sees the file. Counts are first checked against the bytes left (each
+ * before assimp sees the file (blank lines are refused: assimp takes a "\r\n" line for an
+ * entry). Counts are first checked against the bytes left (each
  * entry takes at least its scalars' and list counts' bytes, in ASCII two characters a
  * value). Every element has at least one property, so each entry
  * takes at least one byte and the walk is linear in the file size. ASCII entries are one
@@ -517,10 +518,10 @@ static ptpb_status ascii_entry(struct ply_walk *w, const struct ply_element *e)
 {
     const char *s;
     size_t len, i = 0;
-    do {
-        if (!next_line(&w->c, &s, &len, 1))
-            return walk_error(w, "the data ends before this entry (file cut short?)");
-    } while (strspn(s, " \t") >= len); /* blank lines */
+    if (!next_line(&w->c, &s, &len, 1))
+        return walk_error(w, "the data ends before this entry (file cut short?)");
+    if (strspn(s, " \t") >= len) /* assimp reads some blank lines as entries */
+        return walk_error(w, "an empty line");
     if (memchr(s, 0, len))
         return walk_error(w, "a NUL byte in the data");
     for (int k = 0; k < e->n_props; k++) {
