@@ -104,6 +104,17 @@ def test_syntax_error_and_missing_file():
         ptpb.render(TINY, set=["no_equals_sign"])
 
 
+def test_mesh_outside_needs_allow_outside(tmp_path):
+    mesh = tmp_path / "tri.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    scene = json.loads(TINY.read_text())
+    scene["primitives"].append({"type": "mesh", "file": str(mesh)})
+    with pytest.raises(ptpb.SceneError, match=r"primitives\[2\]\.file.*absolute path.*--allow-outside"):
+        ptpb.render(scene, set={"renderer.spp": 1})
+    r = ptpb.render(scene, set={"renderer.spp": 1}, allow_outside=True)
+    assert r.transient.shape == (6, 8, 12, 3)
+
+
 def test_unknown_key_warns():
     with pytest.warns(UserWarning, match="bogus"):
         ptpb.render(TINY, set={"renderer.bogus": 1, "camera.resolution": [2, 2]})
