@@ -129,6 +129,18 @@ if [ "$rc" = 2 ]; then ok; else fail "huge scale: exit code $rc, expected 2; std
 case $err in *nan*) fail "huge scale: a nan in the message: $err" ;; *) ok ;; esac
 contains "primitives[0]" "$err" "huge scale"
 
+# row 17: the explicit axes too: zero, or parallel to each other (or up to z_axis)
+for t in '{"z_axis": [0, 0, 1], "up": [0, 0, -2]}|up|parallel to z_axis' \
+    '{"x_axis": [1, 0, 0], "y_axis": [2, 0, 0]}|y_axis|parallel to x_axis' \
+    '{"x_axis": [0, 0, 0]}|x_axis|non-zero'; do
+    IFS='|' read -r xf key what <<<"$t"
+    run info tests/scenes/tiny_plane.json --set "camera.transform=$xf"
+    no_crash "camera.transform=$xf"
+    if [ "$rc" = 2 ]; then ok; else fail "camera.transform=$xf: exit code $rc, expected 2; stderr: $err"; fi
+    contains "camera.transform.$key: expected a" "$err" "camera.transform=$xf"
+    contains "$what" "$err" "camera.transform=$xf"
+done
+
 # row 17: unknown keys beyond an object's 64th member are reported (counted after 16
 # lines); a long unknown key is cut in the message and in meta.json.
 python3 - "$tmp/many_keys.json" <<'PY'

@@ -230,6 +230,8 @@ static ptpb_status transform_basis(struct params *t, vec3 pos, vec3 axis[3])
         for (int j = i + 1; j < 3; j++)
             if (given[i] && given[j] && params_has(t, names[i]) && params_has(t, names[j]))
                 TRY(check_direction(t, names[j], axis[j], axis[i], names[i]));
+    if (params_has(t, "up") && !params_has(t, "y_axis") && params_has(t, "z_axis"))
+        TRY(check_direction(t, "up", axis[1], axis[2], "z_axis"));
     basis_finish(axis, given);
     return PTPB_OK;
 }
