@@ -169,7 +169,8 @@ static void test_free_flight_hero(void)
     for (int i = 0; i < n; i++) {
         int hero = (int)(rng_uniform(&r) * 3.0);
         struct medium_sample_spectral s;
-        medium_sample_distance_hero(&m, dist, hero > 2 ? 2 : hero, rng_uniform(&r), &s);
+        struct medium_ray ray = {v3(0, 0, 0), v3(0, 0, 1), dist};
+        medium_sample_flight(&m, &ray, hero > 2 ? 2 : hero, &r, &s);
         double avg = rgb_avg(s.pdf);
         for (int c = 0; c < 3; c++) {
             double w = avg > 0 ? rgb_channel(s.f, c) / avg : 0;

@@ -48,17 +48,42 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
 
 rgb camera_path_segment_tr(const struct segment *g, double s)
 {
-    rgb tr = medium_transmittance(g->m, s);
-    return g->short_ray ? rgb_scale(tr, 1.0 / rgb_avg(tr)) : tr;
+    switch (g->m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        rgb tr = medium_transmittance(g->m, s);
+        return g->short_ray ? rgb_scale(tr, 1.0 / rgb_avg(tr)) : tr;
+    }
+    case MEDIUM_GRID: {
+        /* short rays: the extinction is grey (photon_beams.c checks), Tr / P(flight > s) = 1;
+         * long rays: ratio tracking from the segment start */
+        if (g->short_ray)
+            return rgb_gray(1.0);
+        struct medium_ray ray = {g->o, g->w, s};
+        return medium_tr(g->m, &ray, g->c->r);
+    }
+    }
+    return rgb_gray(0.0);
 }
 
-/* A short camera ray's free flight (metres): a channel picked uniformly, then its
- * exponential; P(flight > s) = avg over channels of exp(-sigma_t s). */
-static double free_flight(const struct medium *m, rng *r)
+/* A short camera ray's free flight (metres) along ray: a channel picked uniformly, then
+ * its flight (homogeneous: its exponential; grid: delta tracking); P(flight > s) = avg
+ * over channels of Tr(s). INFINITY if it passes ray->tmax. */
+static double free_flight(const struct medium *m, const struct medium_ray *ray, rng *r)
 {
-    double u = rng_uniform(r), x = rng_uniform(r);
-    double sigma = rgb_channel(m->sigma_t, u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2));
-    return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
+    double u = rng_uniform(r);
+    int channel = u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2);
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        double x = rng_uniform(r), sigma = rgb_channel(m->sigma_t, channel);
+        return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
+    }
+    case MEDIUM_GRID: {
+        struct medium_sample_spectral ms;
+        medium_sample_flight(m, ray, channel, r, &ms);
+        return ms.scattered ? ms.t : INFINITY;
+    }
+    }
+    return INFINITY;
 }
 
 /* Direct light at the diffuse vertex x that ends the camera path, opl metres from the
@@ -79,9 +104,10 @@ static double segment_query(const struct cam *c, struct region reg, vec3 o, vec3
                             int events, double t_hit, struct segment *g, struct beam_query *q)
 {
     const struct medium *m = &c->s->media[reg.medium];
-    *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays};
+    *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays, o};
     double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
-    double flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
+    struct medium_ray ray = {o, w, t_hit};
+    double flight = c->short_rays ? free_flight(m, &ray, c->r) : INFINITY;
     *q = (struct beam_query){o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events, c->kernel->query};
     return flight;
 }
@@ -111,8 +137,8 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
         /* the beam estimate along the medium segment, up to the window's reach */
         if (reg.medium >= 0) {
             const struct medium *m = &s->media[reg.medium];
-            rgb tr = medium_transmittance(m, t_hit);
-            if (rgb_max(m->sigma_s) > 0 && events + 1 <= c->max_bounces) {
+            struct segment pass = {c, m, w, beta, opl, reg.eta, 0, o};
+            if (medium_scatters(m) && events + 1 <= c->max_bounces) {
                 double flight;
                 if (guard == 0 && first && first->done) {
                     flight = first->flight;
@@ -122,15 +148,15 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
                     flight = segment_query(c, reg, o, w, beta, opl, events, t_hit, &g, &q);
                     beam_bvh_query(c->bvh, &q, c->kernel->visit, &g);
                 }
-                if (c->short_rays) {
-                    /* the flight ended in the medium: the path ends; else the surface is
-                     * reached with probability avg(Tr) */
-                    if (flight < t_hit)
-                        return;
-                    tr = rgb_scale(tr, 1.0 / rgb_avg(tr));
-                }
+                /* short rays: the flight ended in the medium: the path ends; else the
+                 * surface is reached with probability avg(Tr) */
+                if (c->short_rays && flight < t_hit)
+                    return;
+                pass.short_ray = c->short_rays;
             }
-            beta = rgb_mul(beta, tr);
+            if (!hit)
+                return;
+            beta = rgb_mul(beta, camera_path_segment_tr(&pass, t_hit));
         }
         if (!hit || rgb_is_black(beta))
             return;
@@ -188,7 +214,7 @@ static int first_query(const struct cam *c, double u, double v, struct segment *
     const struct ptpb_scene *s = c->s;
     struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
     if (reg.medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1 ||
-        !(rgb_max(s->media[reg.medium].sigma_s) > 0))
+        !medium_scatters(&s->media[reg.medium]))
         return 0;
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
     struct hit h;

@@ -55,6 +55,7 @@ struct segment {
     double opl;      /* camera -> segment start, metres */
     double eta;
     int short_ray;   /* the segment ends at a sampled free flight */
+    vec3 o;          /* segment start */
 };
 
 /* The camera side's transmittance to distance s along the segment, as the kernels weight

@@ -25,7 +25,8 @@ int nee_surface(const struct ptpb_scene *s, const struct nee_vertex *x, rng *r, 
     /* visibility, transmittance and time of flight along the shadow ray */
     rgb tr;
     double opl_seg;
-    if (!transport_shadow(s, offset_origin(x->x, x->n, ls.wi), ls.wi, ls.dist, x->reg, &tr, &opl_seg))
+    struct shadow_ray sr = {offset_origin(x->x, x->n, ls.wi), ls.wi, ls.dist, x->reg, r};
+    if (!transport_shadow(s, &sr, &tr, &opl_seg))
         return 0;
     /* MIS against BSDF sampling, for area lights of tracers that also sample the BSDF */
     double w = x->mis && ls.pdf_solid > 0 ? mis_power(ls.pdf_solid * pmf, bsdf_pdf(x->b, x->n, x->wo, ls.wi)) : 1.0;

@@ -112,7 +112,8 @@ static void connect_medium(const struct tracer *t, const struct path *p, const s
     double ph = phase_eval(&m->phase, v3_dot(p->d, ls->wi));
     rgb tr;
     double opl_seg;
-    if (!transport_shadow(s, x, ls->wi, ls->dist, p->reg, &tr, &opl_seg))
+    struct shadow_ray sr = {x, ls->wi, ls->dist, p->reg, t->r};
+    if (!transport_shadow(s, &sr, &tr, &opl_seg))
         return;
     rgb v = rgb_scale(rgb_mul(beta, rgb_mul(ls->li, tr)), ph * w / pmf);
     deposit(t, p, opl + opl_seg, v, &s->lights[li]);
@@ -139,7 +140,8 @@ static void nee_medium(const struct tracer *t, const struct path *p, const struc
     } else {
         struct equiangular e;
         equiangular_setup(&e, seg_o, p->d, seg_tmax, l->position);
-        w = mis_power(medium_distance_pdf(m, t_x), equiangular_pdf(&e, t_x));
+        struct medium_ray seg = {seg_o, p->d, seg_tmax};
+        w = mis_power(medium_distance_pdf(m, &seg, t_x), equiangular_pdf(&e, t_x));
     }
     connect_medium(t, p, m, x, p->w.beta, p->opl, li, pmf, &ls, w);
 }
@@ -164,8 +166,16 @@ static void equiangular_medium(const struct tracer *t, struct path *p, const str
     struct light_sample ls;
     if (!light_sample_from(l, s->shapes, x, 0, 0, 0, &ls))
         return;
-    rgb beta = rgb_scale(rgb_mul(p->w.beta, rgb_mul(medium_transmittance(m, tx), m->sigma_s)), 1.0 / pdf_eq);
-    double w = mis_power(pdf_eq, medium_distance_pdf(m, tx));
+    /* sigma_s at x (0 outside a grid's density) and the tracked transmittance to x
+     * (closed form in homogeneous media) */
+    rgb sigma_s = medium_sigma_s_at(m, x);
+    if (rgb_is_black(sigma_s))
+        return;
+    struct medium_ray seg = {p->o, p->d, tx};
+    rgb tr = medium_tr(m, &seg, t->r);
+    rgb beta = rgb_scale(rgb_mul(p->w.beta, rgb_mul(tr, sigma_s)), 1.0 / pdf_eq);
+    seg.tmax = seg_tmax;
+    double w = mis_power(pdf_eq, medium_distance_pdf(m, &seg, tx));
     double opl = p->opl + p->reg.eta * tx;
     struct path q = *p;
     mark_first(&q, opl);
@@ -205,11 +215,12 @@ static void hit_emitter(const struct tracer *t, struct path *p, const struct hit
 static int medium_segment(const struct tracer *t, struct path *p, double tmax)
 {
     const struct medium *m = &t->s->media[p->reg.medium];
-    int can_scatter = p->events + 1 <= t->max_bounces && rgb_max(m->sigma_s) > 0;
+    int can_scatter = p->events + 1 <= t->max_bounces && medium_scatters(m);
     if (can_scatter)
         equiangular_medium(t, p, m, tmax);
     struct medium_sample_spectral ms;
-    medium_sample_distance_hero(m, tmax, p->w.hero, rng_uniform(t->r), &ms);
+    struct medium_ray seg = {p->o, p->d, tmax};
+    medium_sample_flight(m, &seg, p->w.hero, t->r, &ms);
     spectral_flight(&p->w, ms.f, ms.pdf);
     if (!ms.scattered)
         return rgb_is_black(p->w.beta) ? -1 : 0;

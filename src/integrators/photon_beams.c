@@ -163,7 +163,7 @@ static double medium_depth(const struct ptpb_scene *s, vec3 o, vec3 w)
     if (s->camera.medium < 0)
         return INFINITY;
     const struct medium *m = &s->media[s->camera.medium];
-    double sigma_t = (m->sigma_t.r + m->sigma_t.g + m->sigma_t.b) / 3.0;
+    double sigma_t = rgb_avg(medium_majorant(m));
     if (!(sigma_t > 0))
         return INFINITY;
     double depth = MEDIUM_DEPTH_MFP / sigma_t, best = INFINITY;
@@ -286,6 +286,21 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     if (o->short_rays && o->kernel->query == BEAM_QUERY_CHORD && !o->footprint_exact)
         return params_error(&p, "camera_rays",
                             "short camera rays need the exponential footprint with the 2d kernel, got \"uniform\"");
+    /* short beams and short camera rays divide a transmittance by the probability of
+     * reaching it: in a grid both come from one tracker only when the extinction is grey */
+    for (int i = 0; i < s->n_media; i++) {
+        const struct medium *m = &s->media[i];
+        if (m->type != MEDIUM_GRID || medium_grey_extinction(m))
+            continue;
+        if (o->short_rays)
+            return params_error(&p, "camera_rays", "short camera rays need a grey sigma_t in grid medium \"%s\"",
+                                m->name);
+        if (!points && !o->long_beams)
+            return params_error(&p, "long_beams",
+                                "grid medium \"%s\" has a coloured sigma_t: short beams need a grey one (set "
+                                "long_beams or make sigma_t grey and colour the albedo)",
+                                m->name);
+    }
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
     if (!(o->surface_radius > 0))

@@ -1,8 +1,14 @@
-/* medium.c - homogeneous media: free-flight sampling (one-sample spectral MIS over the
- * RGB channels), transmittance, isotropic and Henyey-Greenstein phase functions, and
- * exponential scattering delays. Phase directions are directions of travel: the HG
+/* medium.c - the medium interface (medium.h): one switch per operation over the medium
+ * kinds; the homogeneous case in closed form here (free-flight sampling with one-sample
+ * spectral MIS over the RGB channels, transmittance), the grid case in media/grid.c.
+ * Also the isotropic and Henyey-Greenstein phase functions and exponential scattering
+ * delays. Phase directions are directions of travel: the HG
  * lobe with g > 0 peaks at cos_theta = dot(wi, wo) = 1 (forward scattering). */
 #include "media/medium.h"
+
+#include <stdlib.h>
+
+#include "media/grid.h"
 
 #include <math.h>
 
@@ -53,14 +59,8 @@ rgb medium_transmittance(const struct medium *m, double d)
     return rgb_exp_neg(m->sigma_t, d);
 }
 
-double medium_distance_pdf(const struct medium *m, double t)
-{
-    rgb tr = medium_transmittance(m, t);
-    return rgb_avg(rgb_mul(m->sigma_t, tr));
-}
-
-void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
-                                 struct medium_sample_spectral *out)
+static void homogeneous_flight(const struct medium *m, double tmax, int channel, double u,
+                               struct medium_sample_spectral *out)
 {
     if (rgb_max(m->sigma_s) <= 0.0) {
         out->scattered = 0;
@@ -83,6 +83,107 @@ void medium_sample_distance_hero(const struct medium *m, double tmax, int channe
     out->t = tmax;
     out->f = medium_transmittance(m, tmax);
     out->pdf = out->f;
+}
+
+void medium_sample_flight(const struct medium *m, const struct medium_ray *ray, int channel, rng *r,
+                          struct medium_sample_spectral *out)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        homogeneous_flight(m, ray->tmax, channel, rng_uniform(r), out);
+        return;
+    case MEDIUM_GRID:
+        if (rgb_max(m->sigma_s) <= 0.0) {
+            out->scattered = 0;
+            out->t = ray->tmax;
+            out->f = grid_tr(m, ray, r);
+            out->pdf = rgb_gray(1.0);
+            return;
+        }
+        grid_sample_flight(m, ray, channel, r, out);
+        return;
+    }
+}
+
+rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return medium_transmittance(m, ray->tmax);
+    case MEDIUM_GRID:
+        return grid_tr(m, ray, r);
+    }
+    return rgb_gray(0.0);
+}
+
+rgb medium_sigma_s_at(const struct medium *m, vec3 x)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return m->sigma_s;
+    case MEDIUM_GRID:
+        return rgb_scale(m->sigma_s, medium_grid_density(m->grid, x));
+    }
+    return rgb_gray(0.0);
+}
+
+rgb medium_sigma_t_at(const struct medium *m, vec3 x)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return m->sigma_t;
+    case MEDIUM_GRID:
+        return rgb_scale(m->sigma_t, medium_grid_density(m->grid, x));
+    }
+    return rgb_gray(0.0);
+}
+
+rgb medium_majorant(const struct medium *m)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return m->sigma_t;
+    case MEDIUM_GRID:
+        return rgb_scale(m->sigma_t, m->grid->d_max);
+    }
+    return rgb_gray(0.0);
+}
+
+int medium_scatters(const struct medium *m)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return rgb_max(m->sigma_s) > 0;
+    case MEDIUM_GRID:
+        return rgb_max(m->sigma_s) > 0 && m->grid->d_max > 0;
+    }
+    return 0;
+}
+
+int medium_grey_extinction(const struct medium *m)
+{
+    return m->sigma_t.r == m->sigma_t.g && m->sigma_t.g == m->sigma_t.b;
+}
+
+double medium_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        rgb tr = medium_transmittance(m, t);
+        return rgb_avg(rgb_mul(m->sigma_t, tr));
+    }
+    case MEDIUM_GRID:
+        return grid_distance_pdf(m, ray, t);
+    }
+    return 0.0;
+}
+
+void medium_fini(struct medium *m)
+{
+    if (!m)
+        return;
+    medium_grid_destroy(m->grid);
+    m->grid = NULL;
 }
 
 double medium_sample_delay_ns(const struct medium *m, rng *r)

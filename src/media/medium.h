@@ -1,15 +1,25 @@
-/* medium.h - homogeneous participating media with RGB coefficients, phase functions
- * (isotropic, Henyey-Greenstein) and optional scattering delays.
+/* medium.h - participating media behind one interface: coefficients at a point, free
+ * flight along a segment, transmittance along a segment, the majorant. Two kinds, a
+ * closed enum dispatched by switch: homogeneous (closed forms) and grid (a grey density
+ * grid times RGB scales, media/grid.h: delta tracking and ratio tracking against the
+ * grid's majorant). Phase functions (isotropic, Henyey-Greenstein) and optional
+ * scattering delays are shared.
  *
  * Free-flight sampling with chromatic coefficients follows one hero colour channel per
  * path and combines the channels' samplers over the whole path (spectral MIS,
- * media/spectral.h), so weights stay bounded. Units: coefficients per metre, distances metres. */
+ * media/spectral.h), so weights stay bounded. In a grid the channels' samplers are delta
+ * trackers against their majorants mu_c = sigma_t_c * d_max: a tentative collision is
+ * real with the channel-independent probability d(x) / d_max, so the trackers differ only
+ * in their tentative-collision pdfs (mu_c exp(-mu_c x)), which is what dpdf collects
+ * (null collisions give f = pdf). Units: coefficients per metre, distances metres. */
 #ifndef PTPB_MEDIA_MEDIUM_H
 #define PTPB_MEDIA_MEDIUM_H
 
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "core/vec.h"
+
+struct medium_grid;
 
 enum phase_type { PHASE_ISOTROPIC, PHASE_HG };
 
@@ -25,12 +35,24 @@ struct delay {
     double mean_ns; /* mean of the exponential delay, ns */
 };
 
+enum medium_type { MEDIUM_HOMOGENEOUS, MEDIUM_GRID };
+
 struct medium {
+    enum medium_type type;
     char name[64];
-    rgb sigma_s, sigma_a, sigma_t; /* per metre, density already applied */
+    /* homogeneous: the coefficients (per metre, density applied); grid: the coefficients
+     * at density 1 (the scales of the grid's density) */
+    rgb sigma_s, sigma_a, sigma_t;
     struct phase phase;
     double ior;                    /* light travels at c / ior inside */
     struct delay delay;            /* scattering delay (photon methods) */
+    struct medium_grid *grid;      /* MEDIUM_GRID: the density (owned by the medium) */
+};
+
+/* A segment x(t) = o + t d, t in [0, tmax] (d unit; tmax may be INFINITY). */
+struct medium_ray {
+    vec3 o, d;
+    double tmax;
 };
 
 /* Phase function value for light arriving along wi (direction of travel) and leaving
@@ -40,25 +62,45 @@ double phase_eval(const struct phase *p, double cos_theta);
  * returns the direction, *pdf = phase_eval (the sampling is exact). */
 vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf);
 
+/* Scattering and extinction coefficients at x (per metre). */
+rgb medium_sigma_s_at(const struct medium *m, vec3 x);
+rgb medium_sigma_t_at(const struct medium *m, vec3 x);
+/* An upper bound of sigma_t over the medium, per channel (homogeneous: sigma_t). */
+rgb medium_majorant(const struct medium *m);
+/* 1 if the medium scatters somewhere (sigma_s > 0 in some channel). */
+int medium_scatters(const struct medium *m);
+/* 1 if sigma_t is the same in the three channels everywhere. */
+int medium_grey_extinction(const struct medium *m);
+
 /* Free flight driven by one colour channel (the path's hero channel, chosen once per
  * path), reporting per channel the value f (tr * sigma_s at a scattering event, tr when
- * passing) and the pdf each channel would have given the same outcome. A path that
- * multiplies f and pdf over its segments and divides by the average pdf product is the
- * balance-heuristic combination of the three channels' samplers over the whole path
- * (spectral MIS), so strongly chromatic media do not blow weights up. */
+ * passing; grids: the tracker's values, see the file head) and the pdf each channel would
+ * have given the same outcome. A path that multiplies f and pdf over its segments and
+ * divides by the average pdf product is the balance-heuristic combination of the three
+ * channels' samplers over the whole path (spectral MIS), so strongly chromatic media do
+ * not blow weights up. Homogeneous media draw one number from r, grids as many as the
+ * tracker needs. */
 struct medium_sample_spectral {
     int scattered;
     double t;
     rgb f, pdf;
 };
-void medium_sample_distance_hero(const struct medium *m, double tmax, int channel, double u,
-                                 struct medium_sample_spectral *out);
-/* Density of a scattering event at distance t averaged over the three channels' free
- * flights (per metre): the hero-channel sampler's density with the hero uniform. */
-double medium_distance_pdf(const struct medium *m, double t);
-/* Transmittance over distance d. */
+void medium_sample_flight(const struct medium *m, const struct medium_ray *ray, int channel, rng *r,
+                          struct medium_sample_spectral *out);
+/* Transmittance along [0, ray->tmax]: closed form (homogeneous, r unused) or an unbiased
+ * ratio-tracking estimate (grid). */
+rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r);
+/* The free-flight density of a scattering event at distance t, averaged over the three
+ * channels, as the MIS weights against equiangular sampling use it (per metre):
+ * homogeneous: exact; grid: a deterministic stand-in, sigma_t(x(t)) times the majorant's
+ * transmittance (any fixed function keeps the MIS combination unbiased). */
+double medium_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t);
+/* Homogeneous transmittance over distance d (closed form; the homogeneous case of
+ * medium_tr). */
 rgb medium_transmittance(const struct medium *m, double d);
 /* Sampled scattering delay (ns); 0 when the medium has none. */
 double medium_sample_delay_ns(const struct medium *m, rng *r);
+/* Free what the medium owns (the grid). */
+void medium_fini(struct medium *m);
 
 #endif

@@ -65,10 +65,13 @@ static inline double beam_reach(const struct beam *b, rgb tr, int long_beams)
 /* Transmittance below which a beam or camera segment is cut in an unbounded medium. */
 #define BEAM_TR_CUTOFF 1e-4
 
-/* Distance along a segment that starts at optical path length opl_m (metres) in medium m
- * (region index eta) beyond which nothing it carries can be seen: every scattering
- * channel's transmittance falls below BEAM_TR_CUTOFF, or the time passes t_limit_ns
- * (INFINITY: no time limit). Used where a segment meets no surface. */
-double beam_cut_distance(const struct medium *m, double eta, double opl_m, double t_limit_ns);
+/* Distance along the segment ray (its origin and direction; tmax unused) that starts at
+ * optical path length opl_m (metres) in medium m (region index eta) beyond which nothing
+ * it carries can be seen: every scattering channel's transmittance falls below
+ * BEAM_TR_CUTOFF (homogeneous) or the ray leaves the density grid (grid), or the time
+ * passes t_limit_ns (INFINITY: no time limit). Used where a segment meets no surface. */
+struct medium_ray;
+double beam_cut_distance(const struct medium *m, const struct medium_ray *ray, double eta, double opl_m,
+                         double t_limit_ns);
 
 #endif

@@ -216,22 +216,24 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
 {
     const struct medium *m = &t->s->media[w->reg.medium];
     int hit = isfinite(t_surf);
-    if (!(rgb_max(m->sigma_s) > 0)) {
-        spectral_scale(&w->tp, medium_transmittance(m, t_surf));
+    struct medium_ray seg = {w->o, w->d, t_surf};
+    if (!medium_scatters(m)) {
+        spectral_scale(&w->tp, medium_tr(m, &seg, t->r));
         return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
     }
-    double t_end = hit ? t_surf : beam_cut_distance(m, w->reg.eta, w->opl, t->pt->t_limit_ns[w->light]);
+    double t_end = hit ? t_surf : beam_cut_distance(m, &seg, w->reg.eta, w->opl, t->pt->t_limit_ns[w->light]);
     int can_scatter = w->events < t->last_event;
     int points = t->pt->set.points;
     if (t->pt->set.long_beams && !points) {
         store(t, w, t_end);
         if (!can_scatter) {
-            spectral_scale(&w->tp, medium_transmittance(m, t_surf));
+            spectral_scale(&w->tp, medium_tr(m, &seg, t->r));
             return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
         }
     }
     struct medium_sample_spectral ms;
-    medium_sample_distance_hero(m, t_end, w->tp.hero, rng_uniform(t->r), &ms);
+    seg.tmax = t_end;
+    medium_sample_flight(m, &seg, w->tp.hero, t->r, &ms);
     if (!t->pt->set.long_beams && !points)
         store(t, w, ms.scattered ? ms.t : t_end);
     spectral_flight(&w->tp, ms.f, ms.pdf);

@@ -22,6 +22,7 @@
 #include "core/params.h"
 #include "core/status.h"
 #include "integrators/integrator.h"
+#include "media/grid.h"
 #include "scene/scene.h"
 
 #define TRY(expr)                                                                        \
@@ -38,7 +39,7 @@ struct loader {
     int default_bsdf;  /* index of the default lambert, -1 until a primitive needs it */
 };
 
-static const char *const medium_types[] = {"homogeneous", NULL};
+static const char *const medium_types[] = {"homogeneous", "grid", NULL};
 static const char *const phase_types[] = {"isotropic", "henyey_greenstein", NULL};
 static const char *const delay_types[] = {"none", "exponential", NULL};
 static const char *const bsdf_types[] = {"lambert", "mirror", "dielectric", "null", "forward", NULL};
@@ -351,11 +352,52 @@ static ptpb_status parse_transmittance(struct params *p)
     return PTPB_OK;
 }
 
+/* A grid medium's coefficients at density 1: sigma_t and albedo, or sigma_s and sigma_a. */
+static ptpb_status parse_grid_scales(struct params *p, struct medium *m)
+{
+    int by_albedo = params_has(p, "sigma_t") || params_has(p, "albedo");
+    if (by_albedo && (params_has(p, "sigma_s") || params_has(p, "sigma_a")))
+        return params_error(p, params_has(p, "sigma_s") ? "sigma_s" : "sigma_a",
+                            "a grid medium takes sigma_t and albedo, or sigma_s and sigma_a, not both");
+    if (!by_albedo) {
+        TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &m->sigma_s));
+        TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &m->sigma_a));
+        m->sigma_t = rgb_add(m->sigma_s, m->sigma_a);
+        return PTPB_OK;
+    }
+    rgb albedo;
+    TRY(params_rgb(p, "sigma_t", rgb_gray(1), 0.0, &m->sigma_t));
+    TRY(params_rgb(p, "albedo", rgb_gray(1), 0.0, &albedo));
+    if (rgb_max(albedo) > 1)
+        return params_error(p, "albedo", "expected numbers in [0, 1], got [%g, %g, %g]", albedo.r, albedo.g, albedo.b);
+    m->sigma_s = rgb_mul(albedo, m->sigma_t);
+    m->sigma_a = rgb_sub(m->sigma_t, m->sigma_s);
+    return PTPB_OK;
+}
+
+/* A grid medium's density file (relative to the scene file), read last so that nothing
+ * can fail after it is owned by m. */
+static ptpb_status load_grid(struct loader *L, struct params *p, struct medium *m)
+{
+    const char *file = NULL;
+    TRY(params_string(p, "density", NULL, &file));
+    if (!file)
+        return params_error(p, "density", "missing (the .vol file of a grid medium)");
+    char full[4096], why[512];
+    if (file[0] == '/' || !L->s->dir[0])
+        snprintf(full, sizeof full, "%s", file);
+    else
+        snprintf(full, sizeof full, "%s/%s", L->s->dir, file);
+    if (medium_grid_load_vol(full, &m->grid, why, sizeof why) != PTPB_OK)
+        return params_error(p, "density", "%s: %s", full, why);
+    return PTPB_OK;
+}
+
 static ptpb_status parse_medium(struct loader *L, struct params *p, struct medium *m)
 {
     const char *name = NULL;
     int type;
-    double density;
+    double density = 1.0;
     rgb ss, sa;
     TRY(params_string(p, "name", NULL, &name));
     if (!name)
@@ -364,17 +406,24 @@ static ptpb_status parse_medium(struct loader *L, struct params *p, struct mediu
         return params_error(p, "name", "a medium named \"%s\" exists already", name);
     copy_name(m->name, sizeof m->name, name);
     TRY(read_type(p, "medium", medium_types, &type));
-    TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &ss));
-    TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &sa));
-    TRY(params_double_min(p, "density", 1.0, 0.0, &density));
+    m->type = type == 1 ? MEDIUM_GRID : MEDIUM_HOMOGENEOUS;
+    if (m->type == MEDIUM_GRID) {
+        TRY(parse_grid_scales(p, m));
+    } else {
+        TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &ss));
+        TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &sa));
+        TRY(params_double_min(p, "density", 1.0, 0.0, &density));
+        m->sigma_s = rgb_scale(ss, density);
+        m->sigma_a = rgb_scale(sa, density);
+        m->sigma_t = rgb_scale(rgb_add(ss, sa), density);
+    }
     TRY(parse_phase(p, &m->phase));
     TRY(params_double_min(p, "ior", 1.0, 1.0, &m->ior));
     TRY(parse_delay(p, &m->delay));
     TRY(parse_transmittance(p));
     params_get(p, "max_bounces"); /* Tungsten's; accepted and ignored */
-    m->sigma_s = rgb_scale(ss, density);
-    m->sigma_a = rgb_scale(sa, density);
-    m->sigma_t = rgb_scale(rgb_add(ss, sa), density);
+    if (m->type == MEDIUM_GRID)
+        TRY(load_grid(L, p, m));
     params_warn_unused(p);
     return PTPB_OK;
 }

@@ -7,6 +7,8 @@
  * has n_lights + 1 entries, light_cdf[0] = 0 and light_cdf[n_lights] = 1 exactly. */
 #include "scene/scene.h"
 
+#include "media/grid.h"
+
 #include <math.h>
 #include <stdlib.h>
 
@@ -122,6 +124,8 @@ void ptpb_scene_destroy(ptpb_scene *scene)
     free(scene->lights);
     free(scene->light_cdf);
     free(scene->bsdfs);
+    for (int i = 0; scene->media && i < scene->n_media; i++)
+        medium_fini(&scene->media[i]);
     free(scene->media);
     cJSON_Delete(scene->root);
     free(scene->integrator.settings);
@@ -155,13 +159,29 @@ static void print_media(const struct ptpb_scene *s, FILE *f)
     fprintf(f, "media: %d\n", s->n_media);
     for (int i = 0; i < s->n_media; i++) {
         const struct medium *m = &s->media[i];
-        fprintf(f, "  [%d] %s: sigma_s ", i, m->name);
+        const char *unit = " /m";
+        fprintf(f, "  [%d] %s: ", i, m->name);
+        switch (m->type) {
+        case MEDIUM_HOMOGENEOUS:
+            break;
+        case MEDIUM_GRID: {
+            const struct medium_grid *g = m->grid;
+            fprintf(f, "grid %d x %d x %d, bounds [%g, %g, %g] .. [%g, %g, %g] m, density max %g mean %g, majorant ",
+                    g->nx, g->ny, g->nz, g->box.lo.x, g->box.lo.y, g->box.lo.z, g->box.hi.x, g->box.hi.y, g->box.hi.z,
+                    g->d_max, g->d_mean);
+            print_rgb(f, medium_majorant(m));
+            fprintf(f, " /m, ");
+            unit = " /m per unit density";
+            break;
+        }
+        }
+        fprintf(f, "sigma_s ");
         print_rgb(f, m->sigma_s);
-        fprintf(f, " /m, sigma_a ");
+        fprintf(f, "%s, sigma_a ", unit);
         print_rgb(f, m->sigma_a);
-        fprintf(f, " /m, sigma_t ");
+        fprintf(f, "%s, sigma_t ", unit);
         print_rgb(f, m->sigma_t);
-        fprintf(f, " /m, phase %s", m->phase.type == PHASE_HG ? "henyey_greenstein" : "isotropic");
+        fprintf(f, "%s, phase %s", unit, m->phase.type == PHASE_HG ? "henyey_greenstein" : "isotropic");
         if (m->phase.type == PHASE_HG)
             fprintf(f, " (g = %g)", m->phase.g);
         fprintf(f, ", ior %g", m->ior);

@@ -29,9 +29,11 @@ vec3 offset_origin(vec3 p, vec3 n, vec3 dir)
     return v3_madd(p, n, v3_dot(dir, n) >= 0 ? e : -e);
 }
 
-int transport_shadow(const struct ptpb_scene *s, vec3 x, vec3 wi, double dist, struct region r, rgb *tr,
-                     double *opl)
+int transport_shadow(const struct ptpb_scene *s, const struct shadow_ray *sr, rgb *tr, double *opl)
 {
+    vec3 x = sr->x, wi = sr->wi;
+    double dist = sr->dist;
+    struct region r = sr->reg;
     rgb t = rgb_gray(1.0);
     double path = 0.0, traveled = 0.0, end = dist - 4.0 * offset_scale(v3_madd(x, wi, dist));
     vec3 o = x;
@@ -39,8 +41,10 @@ int transport_shadow(const struct ptpb_scene *s, vec3 x, vec3 wi, double dist, s
     for (int guard = 0; guard < 256 && traveled < end; guard++) {
         int hit = geometry_intersect(s->geometry, o, wi, 0.0, end - traveled, &h);
         double seg = hit ? h.t : end - traveled;
-        if (r.medium >= 0)
-            t = rgb_mul(t, medium_transmittance(&s->media[r.medium], seg));
+        if (r.medium >= 0) {
+            struct medium_ray mr = {o, wi, seg};
+            t = rgb_mul(t, medium_tr(&s->media[r.medium], &mr, sr->r));
+        }
         path += r.eta * seg;
         traveled += seg;
         if (!hit)

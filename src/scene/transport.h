@@ -26,10 +26,18 @@ double region_medium_eta(const struct ptpb_scene *s, int medium);
 void region_cross(const struct ptpb_scene *s, const struct shape *sh, int entering, struct region *r);
 /* A point just off the surface at p (normal n) on the side that dir points to. */
 vec3 offset_origin(vec3 p, vec3 n, vec3 dir);
-/* Transmittance and optical path length (metres) along x + t wi, t in [0, dist), through
- * null boundaries (which may switch the region). Returns 0 if an opaque surface blocks. */
-int transport_shadow(const struct ptpb_scene *s, vec3 x, vec3 wi, double dist, struct region r, rgb *tr,
-                     double *opl);
+/* A shadow ray: from x along the unit direction wi, distance dist, starting in region
+ * reg; r draws the grid media's ratio tracking (homogeneous media draw nothing). */
+struct shadow_ray {
+    vec3 x, wi;
+    double dist;
+    struct region reg;
+    rng *r;
+};
+/* Transmittance (an unbiased estimate in grid media) and optical path length (metres)
+ * along x + t wi, t in [0, dist), through null boundaries (which may switch the region).
+ * Returns 0 if an opaque surface blocks. */
+int transport_shadow(const struct ptpb_scene *s, const struct shadow_ray *sr, rgb *tr, double *opl);
 /* Russian roulette for a path (camera or light) after `events` scattering events with
  * weight beta: before rr_depth events it always survives (factor 1, no random number);
  * then it survives with q = min(0.95, max channel of beta). Returns the factor 1/q that

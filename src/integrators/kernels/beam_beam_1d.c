@@ -5,7 +5,11 @@
  * plus a sampled scattering delay. Tr_b = exp(-sigma_t s_b) for long beams, divided by
  * beam_reach for short beams (the probability, in spectral-MIS form over the whole light
  * path, that its hero-channel free flight passed s_b; 1 for grey media). Blur dimension 1:
- * beta_R = 1 - beta_t. */
+ * beta_R = 1 - beta_t.
+ * Heterogeneous media (Jarosz et al. 2011, Sec. 5): sigma_s at the estimate point on the
+ * beam, Tr_b and Tr along beam and camera ray by the medium interface (ratio tracking in
+ * grids, from the beam's origin and the segment's start: unbiased, one estimate per
+ * hit); short beams in grey extinction need no Tr_b at all (1 / dpdf). */
 #include "core/units.h"
 #include "integrators/camera_path.h"
 #include "integrators/kernels/kernel.h"
@@ -21,13 +25,17 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     const struct beam *b = h->b;
     /* light travels along the beam and leaves towards the camera */
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
+    rgb sigma_s = medium_sigma_s_at(m, v3_madd(b->o, b->d, h->s_b));
+    if (rgb_is_black(sigma_s))
+        return;
     rgb tr_b;
-    if (!c->long_beams && m->sigma_t.r == m->sigma_t.g && m->sigma_t.g == m->sigma_t.b && b->dpdf.r == b->dpdf.g &&
-        b->dpdf.g == b->dpdf.b && b->dpdf.r > 0) {
+    if (!c->long_beams && medium_grey_extinction(m) && b->dpdf.r == b->dpdf.g && b->dpdf.g == b->dpdf.b &&
+        b->dpdf.r > 0) {
         /* grey medium, short beam: Tr_b / beam_reach = 1 / dpdf exactly, no exp needed */
         tr_b = rgb_gray(1.0 / b->dpdf.r);
     } else {
-        tr_b = medium_transmittance(m, h->s_b);
+        struct medium_ray along = {b->o, b->d, h->s_b};
+        tr_b = medium_tr(m, &along, c->r);
         double p_reach = beam_reach(b, tr_b, c->long_beams);
         if (!(p_reach > 0))
             return;
@@ -35,7 +43,7 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     }
     rgb tr_r = camera_path_segment_tr(g, h->s_r);
     double k1 = 0.5 / c->R;
-    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(sigma_s, rgb_mul(tr_b, tr_r)));
     v = rgb_scale(v, k1 * ph / h->sin_theta);
     double opl = b->opl0 + b->eta * h->s_b;
     if (!c->unwarp)

@@ -27,13 +27,52 @@
  *   time, so the deposit's time follows the true footprint; short beams divide by the
  *   probability of reaching s_b(x) there (exact for chromatic media too).
  * With a temporal kernel (time_bandwidth T > 0) the footprint's time (drawn uniformly in
- * the uniform case) is then spread by K_T. */
+ * the uniform case) is then spread by K_T.
+ * Grid media (heterogeneous photon beams, Jarosz et al. 2011, Sec. 5): the chord's
+ * integral of sigma_s(x) Tr_b Tr K2 has no closed form; one point x drawn uniformly on
+ * the chord carries f(x) len, with sigma_s at x and Tr_b, Tr by the medium interface
+ * (ratio tracking; short beams in grey extinction: 1 / dpdf; short camera rays: 1), at
+ * its own time: the exact footprint, whichever footprint is set. */
+static void visit_beam2d_grid(const struct segment *g, const struct beam_hit *h)
+{
+    const struct cam *c = g->c;
+    const struct medium *m = g->m;
+    const struct beam *b = h->b;
+    double cs = v3_dot(g->w, b->d), len = h->s_hi - h->s_lo;
+    double s_r = h->s_lo + len * rng_uniform(c->r), s_b = h->s_b + (s_r - h->s_r) * cs;
+    double delay = m->delay.type != DELAY_NONE ? medium_sample_delay_ns(m, c->r) : 0.0;
+    rgb sigma_s = medium_sigma_s_at(m, v3_madd(g->o, g->w, s_r));
+    if (rgb_is_black(sigma_s) || !(s_b >= 0))
+        return;
+    rgb tr_b;
+    if (!c->long_beams && b->dpdf.r > 0) {
+        tr_b = rgb_gray(1.0 / b->dpdf.r); /* grey extinction (photon_beams.c checks) */
+    } else {
+        struct medium_ray along = {b->o, b->d, s_b};
+        tr_b = medium_tr(m, &along, c->r);
+    }
+    double ph = phase_eval(&m->phase, -cs);
+    rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(sigma_s, rgb_mul(tr_b, camera_path_segment_tr(g, s_r))));
+    v = rgb_scale(v, ph * len / (PTPB_PI * c->R * c->R));
+    double opl = b->opl0 + b->eta * s_b;
+    if (!c->unwarp)
+        opl += g->opl + g->eta * s_r;
+    camera_path_deposit_kernel(c, opl + units_ns_to_opl(delay), v, b->light);
+}
+
 static void visit_beam2d(void *ctx, const struct beam_hit *h)
 {
     const struct segment *g = ctx;
     const struct cam *c = g->c;
     const struct medium *m = g->m;
     const struct beam *b = h->b;
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        break;
+    case MEDIUM_GRID:
+        visit_beam2d_grid(g, h);
+        return;
+    }
     double cs = v3_dot(g->w, b->d), a = h->s_lo, len = h->s_hi - h->s_lo;
     double sb_a = h->s_b + (a - h->s_r) * cs, sb_b = h->s_b + (h->s_hi - h->s_r) * cs;
     double opl_a = b->opl0 + b->eta * sb_a, opl_b = b->opl0 + b->eta * sb_b;
