@@ -55,6 +55,12 @@ expect_bad missing_camera.json "camera: missing"
 expect_bad albedo_above_1.json "bsdfs[0].albedo" "got [0.5, 1.5, 0.5]"
 expect_bad gaussian_without_fwhm.json "primitives[0].emission_profile.fwhm" "missing"
 expect_bad thinlens_camera.json "camera.type" '"thinlens"' "not supported"
+# grid media: the .vol file's problems name the scene, the key, the .vol file and the fault
+expect_bad grid_truncated.json "media[0].density" "vol/truncated.vol" "truncated .vol file: 5 of 8 values"
+expect_bad grid_wrong_header.json "media[0].density" "vol/wrong_header.vol" "wrong header" "version 2 (expected 3)"
+expect_bad grid_nan_value.json "media[0].density" "vol/nan_value.vol" "value 2 is not finite"
+expect_bad grid_negative_value.json "media[0].density" "vol/negative_value.vol" "value 4 is negative"
+expect_bad grid_sigma_t_and_sigma_s.json "media[0].sigma_s" "sigma_t and albedo, or sigma_s and sigma_a"
 
 # Every file of the directory is covered above.
 for f in "$bad"/*.json; do

@@ -10,8 +10,9 @@
  * sigma_s_c * d_max exp(-mu_c dx) against pdf_c = mu_c exp(-mu_c dx): the hero's weight
  * f / pdf is the albedo, and the channels' pdf products feed the path's spectral MIS
  * (media/spectral.h). f and pdf are renormalised together (a common factor cancels).
- * Transmittance (ratio tracking, Novak et al. 2014): tentative collisions at the largest
- * channel's majorant rate mu, each multiplying Tr_c by 1 - sigma_t_c d(x) / mu in [0, 1],
+ * Transmittance (ratio tracking, Novak et al. 2014): tentative collisions at twice the
+ * largest channel's majorant, mu, each multiplying Tr_c by 1 - sigma_t_c d(x) / mu in
+ * [1/2, 1] (at the majorant itself the densest channel's estimate would be 0 or 1),
  * with Russian roulette once every channel is below 0.1: unbiased. Outside the box the
  * density is 0. */
 #include "media/grid.h"
@@ -27,6 +28,10 @@
 #include "media/medium.h"
 
 #define VOL_HEADER_BYTES 48
+/* Ratio tracking's rate over the majorant: with rate c mu a constant density's estimate
+ * has relative variance exp(tau / c) - 1 (c = 1: exp(tau) - 1, an estimate of 0 or 1),
+ * for c times the lookups. */
+#define GRID_RATIO_RATE 2.0
 
 void medium_grid_destroy(struct medium_grid *g)
 {
@@ -293,7 +298,7 @@ rgb grid_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
     const struct medium_grid *g = m->grid;
     double t0, t1;
     rgb tr = rgb_gray(1.0);
-    double mu = rgb_max(m->sigma_t) * g->d_max;
+    double mu = GRID_RATIO_RATE * rgb_max(m->sigma_t) * g->d_max;
     if (!(mu > 0) || !medium_grid_clip(g, ray, &t0, &t1))
         return tr;
     rgb k = rgb_scale(m->sigma_t, 1.0 / mu);
