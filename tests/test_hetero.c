@@ -1,7 +1,8 @@
 /* test_hetero.c - heterogeneous ("grid") media (media/grid.c, the medium interface):
  * - vol: a .vol file read back: the values at the lattice vertices, trilinear between
  *   them, zero outside the box, the majorant;
- * - trackers: a density linear along y, chromatic scales: ratio tracking's mean equals
+ * - trackers: a density linear along y, chromatic scales, on 2^3 and 17^3 vertices (one
+ *   majorant cell, and 4^3 crossed by the DDA): ratio tracking's mean equals
  *   exp(-sigma_t L d(midpoint)) per channel (the optical depth of a segment in a linear
  *   density is its length times the density at its midpoint), and delta tracking with the
  *   hero channel's spectral MIS gives, per channel, E[w 1(pass)] = Tr and
@@ -76,16 +77,20 @@ static const char *tmp_path(const char *name)
 }
 
 /* The linear density along y of the tracker and linear cases: d = 0.5 + 0.2 y on
- * [-2, 2]^3 (0.1 .. 0.9), two vertices per axis (trilinear = exactly linear). */
+ * [-2, 2]^3 (0.1 .. 0.9), n vertices per axis (trilinear = exactly linear; n = 17: the
+ * trackers cross 4 x 4 x 4 majorant cells). */
 static const float linear_box[6] = {-2, -2, -2, 2, 2, 2};
 static double linear_density(vec3 x) { return 0.5 + 0.2 * x.y; }
 
-static void write_linear_vol(const char *path)
+static void write_linear_vol(const char *path, int n)
 {
-    float v[8];
-    for (int i = 0; i < 8; i++)
-        v[i] = (float)(0.5 + 0.2 * ((i & 2) ? 2.0 : -2.0));
-    write_vol(path, 2, 2, 2, linear_box, v);
+    float *v = malloc((size_t)n * n * n * sizeof *v);
+    for (int k = 0; k < n; k++)
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < n; i++)
+                v[i + n * (j + n * k)] = (float)(0.5 + 0.2 * (-2.0 + 4.0 * j / (n - 1)));
+    write_vol(path, n, n, n, linear_box, v);
+    free(v);
 }
 
 /* Optical depth per unit sigma_t of the segment [a, b] clipped to the box. */
@@ -153,10 +158,11 @@ static void grid_medium(struct medium *m, struct medium_grid *g, rgb sigma_t, rg
     m->grid = g;
 }
 
-static void test_trackers(int quick)
+static void test_trackers(int quick, int res)
 {
     const char *path = tmp_path("linear.vol");
-    write_linear_vol(path);
+    write_linear_vol(path, res);
+    printf("trackers, %d^3 vertices:\n", res);
     struct medium_grid *g;
     char why[256];
     CHECK(medium_grid_load_vol(path, &g, why, sizeof why) == PTPB_OK);
@@ -346,7 +352,7 @@ static void linear_reference(const struct ptpb_scene *s, int sub, int n, double 
 static void test_linear(int quick)
 {
     const char *vol = tmp_path("linear.vol");
-    write_linear_vol(vol);
+    write_linear_vol(vol, 9);
     int runs = quick ? 12 : 24, spp = quick ? 8 : 24;
     char json[4096];
     /* camera low in the thin part looking up the gradient past the light */
@@ -474,8 +480,10 @@ int main(int argc, char **argv)
     const char *only = argc > 1 ? argv[1] : NULL;
     if (!only || !strcmp(only, "vol"))
         test_vol();
-    if (!only || !strcmp(only, "trackers"))
-        test_trackers(quick);
+    if (!only || !strcmp(only, "trackers")) {
+        test_trackers(quick, 2);
+        test_trackers(quick, 17);
+    }
     if (!only || !strcmp(only, "constant"))
         test_constant(quick);
     if (!only || !strcmp(only, "linear"))

@@ -1,6 +1,10 @@
 /* grid.c - "grid" media: a grey density grid read from Mitsuba's .vol format, trilinear
  * between lattice vertices, and the trackers against its global majorant d_max.
  *
+ * Both trackers walk the majorant grid (coarse cells of MEDIUM_GRID_BLOCK^3 lattice
+ * cells, each with the largest density it can hold, d_max below; a 3D DDA) and restart
+ * their exponential at each cell face (memoryless), so empty space costs one step per
+ * cell and dense cells do not slow down the thin ones.
  * Free flight (delta tracking, Woodcock; spectral form of Kutz et al. 2017 with one
  * grey density): the hero channel h draws tentative collisions at rate mu_h =
  * sigma_t_h * d_max; one is real with probability d(x) / d_max, the same for every
@@ -38,6 +42,7 @@ void medium_grid_destroy(struct medium_grid *g)
     if (!g)
         return;
     free(g->v);
+    free(g->major);
     free(g);
 }
 
@@ -49,6 +54,49 @@ static ptpb_status fail(char *why, size_t n, const char *fmt, ...)
     vsnprintf(why, n, fmt, ap);
     va_end(ap);
     return PTPB_ERR_SCENE;
+}
+
+/* Coarse cells along one axis of n vertices, their size over the box extent. */
+static int coarse(int n, double extent, double *size)
+{
+    if (n < 2) {
+        *size = extent;
+        return 1;
+    }
+    *size = extent * MEDIUM_GRID_BLOCK / (n - 1);
+    return (n - 1 + MEDIUM_GRID_BLOCK - 1) / MEDIUM_GRID_BLOCK;
+}
+
+/* The largest value over the vertices [a0, a1] x [b0, b1] x [c0, c1] (clamped). */
+static float block_max(const struct medium_grid *g, int a0, int a1, int b0, int b1, int c0, int c1)
+{
+    a0 = a0 < 0 ? 0 : a0, b0 = b0 < 0 ? 0 : b0, c0 = c0 < 0 ? 0 : c0;
+    a1 = a1 > g->nx - 1 ? g->nx - 1 : a1, b1 = b1 > g->ny - 1 ? g->ny - 1 : b1, c1 = c1 > g->nz - 1 ? g->nz - 1 : c1;
+    float m = 0.0f;
+    for (int k = c0; k <= c1; k++)
+        for (int j = b0; j <= b1; j++)
+            for (int i = a0; i <= a1; i++) {
+                float v = g->v[i + (size_t)g->nx * (j + (size_t)g->ny * k)];
+                m = v > m ? v : m;
+            }
+    return m;
+}
+
+static ptpb_status build_majorants(struct medium_grid *g, char *why, size_t n)
+{
+    const int B = MEDIUM_GRID_BLOCK;
+    g->mx = coarse(g->nx, g->box.hi.x - g->box.lo.x, &g->cell.x);
+    g->my = coarse(g->ny, g->box.hi.y - g->box.lo.y, &g->cell.y);
+    g->mz = coarse(g->nz, g->box.hi.z - g->box.lo.z, &g->cell.z);
+    g->major = malloc((size_t)g->mx * g->my * g->mz * sizeof *g->major);
+    if (!g->major)
+        return fail(why, n, "out of memory for the majorant grid");
+    for (int k = 0; k < g->mz; k++)
+        for (int j = 0; j < g->my; j++)
+            for (int i = 0; i < g->mx; i++)
+                g->major[i + (size_t)g->mx * (j + (size_t)g->my * k)] =
+                    block_max(g, i * B - 1, i * B + B + 1, j * B - 1, j * B + B + 1, k * B - 1, k * B + B + 1);
+    return PTPB_OK;
 }
 
 /* Checks of values and box, then the majorant and the mean. */
@@ -71,7 +119,7 @@ static ptpb_status finish(struct medium_grid *g, char *why, size_t n)
         sum += v;
     }
     g->d_mean = sum / (double)count;
-    return PTPB_OK;
+    return build_majorants(g, why, n);
 }
 
 ptpb_status medium_grid_create(int nx, int ny, int nz, bbox box, const float *v, struct medium_grid **out,
@@ -240,6 +288,62 @@ int medium_grid_clip(const struct medium_grid *g, const struct medium_ray *ray, 
     return a < b;
 }
 
+/* A walk through the majorant grid's cells along a ray, from t0 to t1 (3D DDA). */
+struct walk {
+    const struct medium_grid *g;
+    int i[3], n[3], step[3];
+    double next[3], delta[3];
+    double t, t1;
+};
+
+static void walk_init(struct walk *w, const struct medium_grid *g, const struct medium_ray *ray, double t0, double t1)
+{
+    const double o[3] = {ray->o.x, ray->o.y, ray->o.z}, d[3] = {ray->d.x, ray->d.y, ray->d.z};
+    const double lo[3] = {g->box.lo.x, g->box.lo.y, g->box.lo.z}, size[3] = {g->cell.x, g->cell.y, g->cell.z};
+    const int n[3] = {g->mx, g->my, g->mz};
+    w->g = g;
+    w->t = t0;
+    w->t1 = t1;
+    for (int k = 0; k < 3; k++) {
+        double x = o[k] + d[k] * t0;
+        int c = (int)floor((x - lo[k]) / size[k]);
+        c = c < 0 ? 0 : (c > n[k] - 1 ? n[k] - 1 : c);
+        w->i[k] = c;
+        w->n[k] = n[k];
+        if (d[k] > 0) {
+            w->step[k] = 1;
+            w->next[k] = (lo[k] + (c + 1) * size[k] - o[k]) / d[k];
+            w->delta[k] = size[k] / d[k];
+        } else if (d[k] < 0) {
+            w->step[k] = -1;
+            w->next[k] = (lo[k] + c * size[k] - o[k]) / d[k];
+            w->delta[k] = -size[k] / d[k];
+        } else {
+            w->step[k] = 0;
+            w->next[k] = INFINITY;
+            w->delta[k] = INFINITY;
+        }
+    }
+}
+
+/* The next span [*ta, *tb] and its majorant density; 0 when the walk is done. */
+static int walk_next(struct walk *w, double *ta, double *tb, double *major)
+{
+    if (!(w->t < w->t1))
+        return 0;
+    int k = w->next[0] < w->next[1] ? (w->next[0] < w->next[2] ? 0 : 2) : (w->next[1] < w->next[2] ? 1 : 2);
+    *ta = w->t;
+    *tb = w->next[k] < w->t1 ? w->next[k] : w->t1;
+    const struct medium_grid *g = w->g;
+    *major = g->major[w->i[0] + (size_t)g->mx * (w->i[1] + (size_t)g->my * w->i[2])];
+    w->t = *tb;
+    w->i[k] += w->step[k];
+    w->next[k] += w->delta[k];
+    if (w->i[k] < 0 || w->i[k] >= w->n[k])
+        w->t = w->t1;
+    return 1;
+}
+
 /* Multiply f and pdf by w, then renormalise both by max(pdf) (a common factor cancels
  * in the path's spectral MIS). */
 static void tally(rgb *f, rgb *pdf, rgb wf, rgb wp)
@@ -253,67 +357,89 @@ static void tally(rgb *f, rgb *pdf, rgb wf, rgb wp)
     }
 }
 
-void grid_sample_flight(const struct medium *m, const struct medium_ray *ray, int channel, rng *r,
-                        struct medium_sample_spectral *out)
+/* Delta tracking inside one majorant cell [ta, tb] (majorant density dm > 0): 1 and
+ * out->t if a real collision happened, else 0 with the pass tallied. */
+static int track_cell(const struct medium *m, const struct medium_ray *ray, int channel, rng *r, double ta,
+                      double tb, double dm, struct medium_sample_spectral *out)
 {
     const struct medium_grid *g = m->grid;
-    double t0, t1;
-    rgb mu = rgb_scale(m->sigma_t, g->d_max);
+    rgb mu = rgb_scale(m->sigma_t, dm);
     double mu_h = rgb_channel(mu, channel);
-    out->scattered = 0;
-    out->t = ray->tmax;
-    out->f = out->pdf = rgb_gray(1.0);
-    if (!medium_grid_clip(g, ray, &t0, &t1))
-        return;
     if (!(mu_h > 0)) {
-        out->f = out->pdf = rgb_exp_neg(mu, t1 - t0);
-        return;
+        rgb pass = rgb_exp_neg(mu, tb - ta);
+        tally(&out->f, &out->pdf, pass, pass);
+        return 0;
     }
-    /* tentative collisions of the hero's tracker; f and pdf relative to mu_h per step */
+    /* f and pdf relative to mu_h per tentative collision */
     rgb step_pdf = rgb_scale(mu, 1.0 / mu_h);
-    for (double t = t0;;) {
+    for (double t = ta;;) {
         double dt = -log1p(-rng_uniform(r)) / mu_h;
-        if (!(t + dt < t1)) {
-            rgb pass = rgb_exp_neg(mu, t1 - t);
+        if (!(t + dt < tb)) {
+            rgb pass = rgb_exp_neg(mu, tb - t);
             tally(&out->f, &out->pdf, pass, pass);
-            return;
+            return 0;
         }
         t += dt;
         rgb decay = rgb_exp_neg(mu, dt);
         double d = medium_grid_density(g, v3_madd(ray->o, ray->d, t));
-        if (rng_uniform(r) * g->d_max < d) {
-            rgb f_real = rgb_scale(rgb_mul(decay, m->sigma_s), g->d_max / mu_h);
-            tally(&out->f, &out->pdf, f_real, rgb_mul(decay, step_pdf));
-            out->scattered = 1;
+        if (rng_uniform(r) * dm < d) {
+            tally(&out->f, &out->pdf, rgb_scale(rgb_mul(decay, m->sigma_s), dm / mu_h), rgb_mul(decay, step_pdf));
             out->t = t;
-            return;
+            return 1;
         }
         rgb null = rgb_mul(decay, step_pdf);
         tally(&out->f, &out->pdf, null, null);
     }
 }
 
+void grid_sample_flight(const struct medium *m, const struct medium_ray *ray, int channel, rng *r,
+                        struct medium_sample_spectral *out)
+{
+    const struct medium_grid *g = m->grid;
+    double t0, t1, ta, tb, dm;
+    out->scattered = 0;
+    out->t = ray->tmax;
+    out->f = out->pdf = rgb_gray(1.0);
+    if (!medium_grid_clip(g, ray, &t0, &t1))
+        return;
+    struct walk w;
+    walk_init(&w, g, ray, t0, t1);
+    while (walk_next(&w, &ta, &tb, &dm))
+        if (dm > 0 && track_cell(m, ray, channel, r, ta, tb, dm, out)) {
+            out->scattered = 1;
+            return;
+        }
+}
+
 rgb grid_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
 {
     const struct medium_grid *g = m->grid;
-    double t0, t1;
+    double t0, t1, ta, tb, dm;
     rgb tr = rgb_gray(1.0);
-    double mu = GRID_RATIO_RATE * rgb_max(m->sigma_t) * g->d_max;
-    if (!(mu > 0) || !medium_grid_clip(g, ray, &t0, &t1))
+    double k_max = rgb_max(m->sigma_t);
+    if (!(k_max > 0) || !medium_grid_clip(g, ray, &t0, &t1))
         return tr;
-    rgb k = rgb_scale(m->sigma_t, 1.0 / mu);
-    for (double t = t0;;) {
-        t += -log1p(-rng_uniform(r)) / mu;
-        if (!(t < t1))
-            return tr;
-        double d = medium_grid_density(g, v3_madd(ray->o, ray->d, t));
-        tr = rgb_mul(tr, rgb_make(1.0 - k.r * d, 1.0 - k.g * d, 1.0 - k.b * d));
-        if (rgb_max(tr) < 0.1) {
-            if (rng_uniform(r) < 0.5)
-                return rgb_gray(0.0);
-            tr = rgb_scale(tr, 2.0);
+    struct walk w;
+    walk_init(&w, g, ray, t0, t1);
+    while (walk_next(&w, &ta, &tb, &dm)) {
+        if (!(dm > 0))
+            continue;
+        double mu = GRID_RATIO_RATE * k_max * dm;
+        rgb k = rgb_scale(m->sigma_t, 1.0 / mu);
+        for (double t = ta;;) {
+            t += -log1p(-rng_uniform(r)) / mu;
+            if (!(t < tb))
+                break;
+            double d = medium_grid_density(g, v3_madd(ray->o, ray->d, t));
+            tr = rgb_mul(tr, rgb_make(1.0 - k.r * d, 1.0 - k.g * d, 1.0 - k.b * d));
+            if (rgb_max(tr) < 0.1) {
+                if (rng_uniform(r) < 0.5)
+                    return rgb_gray(0.0);
+                tr = rgb_scale(tr, 2.0);
+            }
         }
     }
+    return tr;
 }
 
 double grid_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t)

@@ -21,9 +21,17 @@ struct medium_grid {
     int nx, ny, nz;  /* lattice vertices per axis (>= 1; 1: constant along that axis) */
     float *v;        /* nx * ny * nz densities, x fastest, then y, then z */
     bbox box;        /* world space, metres: vertex (0,0,0) at lo, (nx-1, ny-1, nz-1) at hi */
-    double d_max;    /* largest density (the trackers' majorant) */
+    double d_max;    /* largest density (the global majorant) */
     double d_mean;   /* mean over the vertices (for ptpb info) */
+    /* the majorant grid: coarse cells of MEDIUM_GRID_BLOCK lattice cells per axis, each
+     * holding the largest density of its vertices and their neighbours' (a bound of the
+     * trilinear density over the cell, with a margin for rounding at its faces) */
+    int mx, my, mz;
+    vec3 cell;       /* coarse cell size, metres */
+    float *major;    /* mx * my * mz, x fastest */
 };
+
+#define MEDIUM_GRID_BLOCK 4
 
 /* Read a Mitsuba .vol file (binary "VOL", version 3, encoding 1 = float32, xres, yres,
  * zres and channels = 1 as int32, the box as 6 float32 xmin ymin zmin xmax ymax zmax,
