@@ -10,6 +10,7 @@ for b in "$build"/bench_*; do
   [ -x "$b" ] || continue
   case "$(basename "$b")" in
     bench_peer) "$b" "bench/scenes/peer_infinite.json" "$csv" 4 ;;
+    bench_hetero) "$b" "bench/scenes/smoke_bench.json" "$csv" ;;
     *) "$b" "bench/scenes/cornell_fog_bench.json" "$csv" ;;
   esac
 done

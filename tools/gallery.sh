@@ -53,6 +53,7 @@ render mirrors          "$TMP/mirrors"          --set 'camera.resolution=[160,12
 render pumpkin          "$TMP/pumpkin"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 2
 render soccer           "$TMP/soccer"           --set 'camera.resolution=[240,180]' --set integrator.iterations=16 --set integrator.photons_per_iteration=50000
 render juice            "$TMP/juice"            --set 'camera.resolution=[160,120]' --set integrator.iterations=8 --set integrator.photons_per_iteration=400000
+render smoke_plume      "$TMP/smoke_plume"      --set 'camera.resolution=[96,120]' --exposure 1.5
 
 # ---- conversions into docs/gallery ----
 # still NAME B1 B2 B3 B4: steady image and a strip of four frames (bin numbers)
@@ -73,6 +74,7 @@ still mirrors          12 16 20 28
 still pumpkin           0  4 12 25
 still soccer            3  8 13 18
 still juice             4  6  8 12
+still smoke_plume       3  7 12 20
 
 movie cornell_fog      192 12 50
 movie cornell_spheres  192 12 50
@@ -80,6 +82,7 @@ movie mirrors          240 12 40 --exposure 1.5
 movie pumpkin          240 12 50 --exposure 2
 movie soccer           240 12 50
 movie juice            240 12 50
+movie smoke_plume      160 12 50 --exposure 1.5
 
 # cornell_spheres: warped vs unwarped side by side, and a streak image (x-t) of one row
 "$PTPB" video "$TMP/cornell_spheres" --side-by-side "$TMP/cornell_spheres_unwarped" \
