@@ -44,6 +44,31 @@ target_include_directories(ptpb_lib PRIVATE ${OPENEXRCORE_INCLUDE_DIR})
 target_link_libraries(ptpb_lib PUBLIC OpenMP::OpenMP_C embree PkgConfig::CJSON PkgConfig::ASSIMP
                       PkgConfig::PNG ${OPENEXRCORE_LIBRARY} m)
 
+# OpenVDB .vdb grids (optional): the one C++ file src/media/vdb.cpp behind media/vdb.h,
+# built when the OpenVDB, Imath and TBB libraries and the Boost headers are found
+# (Debian: libopenvdb-dev libboost-dev). Without them a .vdb density is a scene error.
+option(PTPB_OPENVDB "Read OpenVDB .vdb density grids when libopenvdb-dev is installed" ON)
+if(PTPB_OPENVDB)
+  include(CheckLanguage)
+  check_language(CXX)
+  find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
+  find_path(PTPB_BOOST_INCLUDE_DIR boost/numeric/conversion/conversion_traits.hpp)
+  find_library(OPENVDB_LIBRARY openvdb)
+  find_library(PTPB_IMATH_LIBRARY NAMES Imath-3_1 Imath)
+  find_library(PTPB_TBB_LIBRARY tbb)
+endif()
+if(PTPB_OPENVDB AND CMAKE_CXX_COMPILER AND OPENVDB_INCLUDE_DIR AND PTPB_BOOST_INCLUDE_DIR AND OPENVDB_LIBRARY
+   AND PTPB_IMATH_LIBRARY AND PTPB_TBB_LIBRARY)
+  enable_language(CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  target_sources(ptpb_lib PRIVATE ${CMAKE_SOURCE_DIR}/src/media/vdb.cpp)
+  target_compile_definitions(ptpb_lib PUBLIC PTPB_HAVE_OPENVDB=1)
+  target_link_libraries(ptpb_lib PUBLIC ${OPENVDB_LIBRARY} ${PTPB_IMATH_LIBRARY} ${PTPB_TBB_LIBRARY})
+  message(STATUS "ptpb: OpenVDB found: .vdb density grids enabled")
+else()
+  message(STATUS "ptpb: OpenVDB not found (libopenvdb-dev, libboost-dev): .vdb density grids disabled")
+endif()
+
 file(GLOB PTPB_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.c)
 add_executable(ptpb ${PTPB_APP_SOURCES})
 target_link_libraries(ptpb PRIVATE ptpb_lib PkgConfig::CJSON m)

@@ -21,6 +21,8 @@
  *   long beams and long camera rays, photon points and PTPT against the path tracer,
  *   per pixel and per time bin within 5 standard errors of the difference plus the
  *   kernels' bias allowance (phys_compare_runs).
+ * - vdb (with OpenVDB only): the smoke puff written as .vdb and read back through the
+ *   loader has the .vol's density everywhere;
  * PTPB_QUICK=1: fewer samples (tolerances follow the counts). An argument runs only the
  * case of that name. */
 #include <math.h>
@@ -36,6 +38,7 @@
 #include "integrators/integrator.h"
 #include "media/grid.h"
 #include "media/medium.h"
+#include "media/vdb.h"
 #include "physics_util.h"
 #include "scene/scene.h"
 
@@ -469,6 +472,50 @@ static void test_smoke(int quick)
     ptpb_scene_destroy(sp);
 }
 
+/* ---------------------------------------------------------------- vdb */
+
+/* The smoke puff written as a .vdb (media/vdb.cpp) and read back through the scene
+ * loader: the same density everywhere (the lattice read back is the active box plus one
+ * voxel, within the original, zero beyond), the same majorant; a missing grid name is
+ * refused by name. */
+static void test_vdb(void)
+{
+#ifdef PTPB_HAVE_OPENVDB
+    const char *vol = tmp_path("smoke.vol"), *vdb = tmp_path("smoke.vdb");
+    write_smoke_vol(vol);
+    struct medium_grid *a;
+    char why[512];
+    CHECK(medium_grid_load_vol(vol, &a, why, sizeof why) == PTPB_OK);
+    if (!a)
+        return;
+    CHECK(medium_grid_write_vdb(vdb, "density", a, why, sizeof why) == PTPB_OK);
+    char json[2048];
+    snprintf(json, sizeof json, smoke_fmt, vdb, "{\"type\": \"transient_path_tracer\"}", 1);
+    ptpb_scene *s = phys_load(json, NULL, 0);
+    const struct medium_grid *b = s->media[0].grid;
+    CHECK(b && b->nx <= a->nx && b->ny <= a->ny && b->nz <= a->nz && b->nx >= 10);
+    CHECK_NEAR(b->d_max, a->d_max, 0);
+    rng r = rng_make(1, 2, 3);
+    double worst = 0;
+    for (int i = 0; i < 20000; i++) {
+        vec3 x = v3(1.2 * rng_uniform(&r) - 0.6, 1.2 * rng_uniform(&r) - 0.6, 1.2 * rng_uniform(&r) - 0.6);
+        worst = fmax(worst, fabs(medium_grid_density(a, x) - medium_grid_density(b, x)));
+    }
+    printf("vdb: %d x %d x %d, largest density difference to the .vol at 20000 points %.3g\n", b->nx, b->ny, b->nz,
+           worst);
+    CHECK(worst <= 1e-6 * a->d_max);
+    struct medium_grid *c;
+    CHECK(medium_grid_load_vdb(vdb, "smoke", &c, why, sizeof why) != PTPB_OK && c == NULL);
+    CHECK(strstr(why, "no grid named \"smoke\"") != NULL && strstr(why, "density") != NULL);
+    printf("vdb, wrong grid name: %s\n", why);
+    ptpb_scene_destroy(s);
+    medium_grid_destroy(a);
+    remove(vdb);
+#else
+    printf("vdb: skipped (ptpb built without OpenVDB)\n");
+#endif
+}
+
 int main(int argc, char **argv)
 {
     int quick = check_quick();
@@ -488,6 +535,8 @@ int main(int argc, char **argv)
         test_constant(quick);
     if (!only || !strcmp(only, "linear"))
         test_linear(quick);
+    if (!only || !strcmp(only, "vdb"))
+        test_vdb();
     if (!only || !strcmp(only, "smoke"))
         test_smoke(quick);
     const char *names[] = {"lattice.vol", "linear.vol", "constant.vol", "smoke.vol"};

@@ -23,6 +23,7 @@
 #include "core/status.h"
 #include "integrators/integrator.h"
 #include "media/grid.h"
+#include "media/vdb.h"
 #include "scene/scene.h"
 
 #define TRY(expr)                                                                        \
@@ -375,12 +376,20 @@ static ptpb_status parse_grid_scales(struct params *p, struct medium *m)
     return PTPB_OK;
 }
 
-/* A grid medium's density file (relative to the scene file), read last so that nothing
- * can fail after it is owned by m. */
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    return n >= k && strcmp(s + n - k, suffix) == 0;
+}
+
+/* A grid medium's density file (relative to the scene file): a .vol, or a .vdb with the
+ * float grid named by "grid" (default "density"). Read last so that nothing can fail
+ * after it is owned by m. */
 static ptpb_status load_grid(struct loader *L, struct params *p, struct medium *m)
 {
-    const char *file = NULL;
+    const char *file = NULL, *grid_name = NULL;
     TRY(params_string(p, "density", NULL, &file));
+    TRY(params_string(p, "grid", "density", &grid_name));
     if (!file)
         return params_error(p, "density", "missing (the .vol file of a grid medium)");
     char full[4096], why[512];
@@ -388,6 +397,18 @@ static ptpb_status load_grid(struct loader *L, struct params *p, struct medium *
         snprintf(full, sizeof full, "%s", file);
     else
         snprintf(full, sizeof full, "%s/%s", L->s->dir, file);
+    if (ends_with(file, ".vdb")) {
+#ifdef PTPB_HAVE_OPENVDB
+        if (medium_grid_load_vdb(full, grid_name, &m->grid, why, sizeof why) != PTPB_OK)
+            return params_error(p, "density", "%s: %s", full, why);
+        return PTPB_OK;
+#else
+        return params_error(p, "density",
+                            "%s: .vdb grids need ptpb built with OpenVDB (Debian: libopenvdb-dev libboost-dev)", full);
+#endif
+    }
+    if (params_has(p, "grid"))
+        return params_error(p, "grid", "only for .vdb density files (%s is read as .vol)", file);
     if (medium_grid_load_vol(full, &m->grid, why, sizeof why) != PTPB_OK)
         return params_error(p, "density", "%s: %s", full, why);
     return PTPB_OK;
