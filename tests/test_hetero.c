@@ -18,7 +18,8 @@
  *   the midpoint), per time bin and per pixel;
  * - smoke: a small procedural smoke grid inside a null cube (int_medium), point light
  *   inside, max_bounces 3: progressive photon beams (1D, short beams), the 2D kernel with
- *   long beams and long camera rays, photon points and PTPT against the path tracer,
+ *   long beams and long camera rays and with short beams and short camera rays, photon
+ *   points and PTPT against the path tracer,
  *   per pixel and per time bin within 5 standard errors of the difference plus the
  *   kernels' bias allowance (phys_compare_runs).
  * - vdb (with OpenVDB only): the smoke puff written as .vdb and read back through the
@@ -432,6 +433,10 @@ static void test_smoke(int quick)
         {"beams 1D (short)", "\"type\": \"progressive_photon_beams\", \"radius\": 0.01, \"time_bandwidth\": 0", 0.02},
         {"beams 2D (long beams, long camera rays)",
          "\"type\": \"progressive_photon_beams\", \"kernel\": \"2d\", \"long_beams\": true, \"radius\": 0.01,"
+         " \"time_bandwidth\": 0",
+         0.02},
+        {"beams 2D (short beams, short camera rays)",
+         "\"type\": \"progressive_photon_beams\", \"kernel\": \"2d\", \"camera_rays\": \"short\", \"radius\": 0.01,"
          " \"time_bandwidth\": 0",
          0.02},
         {"photon points", "\"type\": \"photon_points\", \"radius\": 0.03, \"time_bandwidth\": 0", 0.03},

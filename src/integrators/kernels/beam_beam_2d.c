@@ -45,8 +45,12 @@ static void visit_beam2d_grid(const struct segment *g, const struct beam_hit *h)
     if (rgb_is_black(sigma_s) || !(s_b >= 0))
         return;
     rgb tr_b;
-    if (!c->long_beams && b->dpdf.r > 0) {
-        tr_b = rgb_gray(1.0 / b->dpdf.r); /* grey extinction (photon_beams.c checks) */
+    if (!c->long_beams) {
+        /* grey extinction (photon_beams.c checks): Tr_b / avg(dpdf Tr_b) = 1 / avg(dpdf) */
+        double reach = rgb_avg(b->dpdf);
+        if (!(reach > 0))
+            return;
+        tr_b = rgb_gray(1.0 / reach);
     } else {
         struct medium_ray along = {b->o, b->d, s_b};
         tr_b = medium_tr(m, &along, c->r);
