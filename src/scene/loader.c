@@ -26,6 +26,8 @@
 #include "core/params.h"
 #include "core/status.h"
 #include "integrators/integrator.h"
+#include "media/grid.h"
+#include "media/vdb.h"
 #include "scene/scene.h"
 #include "scene/scene_path.h"
 
@@ -44,7 +46,7 @@ struct loader {
     int allow_outside; /* files may lie outside the scene's directory (scene_path.h) */
 };
 
-static const char *const medium_types[] = {"homogeneous", NULL};
+static const char *const medium_types[] = {"homogeneous", "grid", NULL};
 static const char *const phase_types[] = {"isotropic", "henyey_greenstein", NULL};
 static const char *const delay_types[] = {"none", "exponential", NULL};
 static const char *const bsdf_types[] = {"lambert", "mirror", "dielectric", "null", "forward", NULL};
@@ -407,11 +409,71 @@ static ptpb_status check_coefficient(struct params *p, const char *key, rgb c)
                         "see docs/hardening.md)", what, mx, LIMIT_COEFF_PER_M);
 }
 
+/* A grid medium's coefficients at density 1: sigma_t and albedo, or sigma_s and sigma_a. */
+static ptpb_status parse_grid_scales(struct params *p, struct medium *m)
+{
+    int by_albedo = params_has(p, "sigma_t") || params_has(p, "albedo");
+    if (by_albedo && (params_has(p, "sigma_s") || params_has(p, "sigma_a")))
+        return params_error(p, params_has(p, "sigma_s") ? "sigma_s" : "sigma_a",
+                            "a grid medium takes sigma_t and albedo, or sigma_s and sigma_a, not both");
+    if (!by_albedo) {
+        TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &m->sigma_s));
+        TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &m->sigma_a));
+        m->sigma_t = rgb_add(m->sigma_s, m->sigma_a);
+        return PTPB_OK;
+    }
+    rgb albedo;
+    TRY(params_rgb(p, "sigma_t", rgb_gray(1), 0.0, &m->sigma_t));
+    TRY(params_rgb(p, "albedo", rgb_gray(1), 0.0, &albedo));
+    if (rgb_max(albedo) > 1)
+        return params_error(p, "albedo", "expected numbers in [0, 1], got [%g, %g, %g]", albedo.r, albedo.g, albedo.b);
+    m->sigma_s = rgb_mul(albedo, m->sigma_t);
+    m->sigma_a = rgb_sub(m->sigma_t, m->sigma_s);
+    return PTPB_OK;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    return n >= k && strcmp(s + n - k, suffix) == 0;
+}
+
+/* A grid medium's density file (relative to the scene file): a .vol, or a .vdb with the
+ * float grid named by "grid" (default "density"). Read last so that nothing can fail
+ * after it is owned by m. */
+static ptpb_status load_grid(struct loader *L, struct params *p, struct medium *m)
+{
+    const char *file = NULL, *grid_name = NULL;
+    TRY(params_string(p, "density", NULL, &file));
+    TRY(params_string(p, "grid", "density", &grid_name));
+    if (!file)
+        return params_error(p, "density", "missing (the .vol file of a grid medium)");
+    char full[4096], why[512];
+    const char *refused = scene_path_resolve(L->s->dir, file, L->allow_outside, full, sizeof full);
+    if (refused)
+        return params_error(p, "density", "refused \"%.200s\": %s", file, refused);
+    if (ends_with(file, ".vdb")) {
+#ifdef PTPB_HAVE_OPENVDB
+        if (medium_grid_load_vdb(full, grid_name, &m->grid, why, sizeof why) != PTPB_OK)
+            return params_error(p, "density", "%s: %s", full, why);
+        return PTPB_OK;
+#else
+        return params_error(p, "density",
+                            "%s: .vdb grids need ptpb built with OpenVDB (Debian: libopenvdb-dev libboost-dev)", full);
+#endif
+    }
+    if (params_has(p, "grid"))
+        return params_error(p, "grid", "only for .vdb density files (%s is read as .vol)", file);
+    if (medium_grid_load_vol(full, &m->grid, why, sizeof why) != PTPB_OK)
+        return params_error(p, "density", "%s: %s", full, why);
+    return PTPB_OK;
+}
+
 static ptpb_status parse_medium(struct loader *L, struct params *p, struct medium *m)
 {
     const char *name = NULL;
     int type;
-    double density;
+    double density = 1.0;
     rgb ss, sa;
     TRY(params_string(p, "name", NULL, &name));
     if (!name)
@@ -420,17 +482,24 @@ static ptpb_status parse_medium(struct loader *L, struct params *p, struct mediu
         return params_error(p, "name", "a medium named \"%s\" exists already", name);
     copy_name(m->name, sizeof m->name, name);
     TRY(read_type(p, "medium", medium_types, &type));
-    TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &ss));
-    TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &sa));
-    TRY(params_double_min(p, "density", 1.0, 0.0, &density));
+    m->type = type == 1 ? MEDIUM_GRID : MEDIUM_HOMOGENEOUS;
+    if (m->type == MEDIUM_GRID) {
+        TRY(parse_grid_scales(p, m));
+    } else {
+        TRY(params_rgb(p, "sigma_s", rgb_gray(0), 0.0, &ss));
+        TRY(params_rgb(p, "sigma_a", rgb_gray(0), 0.0, &sa));
+        TRY(params_double_min(p, "density", 1.0, 0.0, &density));
+        m->sigma_s = rgb_scale(ss, density);
+        m->sigma_a = rgb_scale(sa, density);
+        m->sigma_t = rgb_scale(rgb_add(ss, sa), density);
+    }
     TRY(parse_phase(p, &m->phase));
     TRY(params_double_min(p, "ior", 1.0, 1.0, &m->ior));
     TRY(parse_delay(p, &m->delay));
     TRY(parse_transmittance(p));
     params_get(p, "max_bounces"); /* Tungsten's; accepted and ignored */
-    m->sigma_s = rgb_scale(ss, density);
-    m->sigma_a = rgb_scale(sa, density);
-    m->sigma_t = rgb_scale(rgb_add(ss, sa), density);
+    if (m->type == MEDIUM_GRID)
+        TRY(load_grid(L, p, m));
     TRY(check_coefficient(p, "sigma_s", m->sigma_s));
     TRY(check_coefficient(p, "sigma_a", m->sigma_a));
     TRY(check_coefficient(p, "density", m->sigma_t));
