@@ -80,6 +80,10 @@ static const char *tmp_path(const char *name)
     return buf[k];
 }
 
+/* A file of tmp_dir as a scene in /tmp (phys_load) names it: relative to the scene's
+ * directory (scene_path.h refuses absolute paths). */
+static const char *scene_rel(const char *path) { return path + strlen("/tmp/"); }
+
 /* The linear density along y of the tracker and linear cases: d = 0.5 + 0.2 y on
  * [-2, 2]^3 (0.1 .. 0.9), n vertices per axis (trilinear = exactly linear; n = 17: the
  * trackers cross 4 x 4 x 4 majorant cells). */
@@ -294,7 +298,7 @@ static void test_constant(int quick)
     write_vol(vol, 2, 2, 2, box, ones);
     int runs = quick ? 12 : 24, spp = quick ? 6 : 16;
     char json[4096];
-    snprintf(json, sizeof json, single_fmt, vol, "\"sigma_s\": [0.5, 0.8, 0.3], \"sigma_a\": [0.1, 0.05, 0.2]", 1.33,
+    snprintf(json, sizeof json, single_fmt, scene_rel(vol), "\"sigma_s\": [0.5, 0.8, 0.3], \"sigma_a\": [0.1, 0.05, 0.2]", 1.33,
              "0.6, 0.1, 1.5", 20.0, "0, 0, 0", "0, 0, 1", spp, 2.0, 30.0, 28);
     ptpb_scene *s = phys_load(json, NULL, 0);
     struct phys_stats st;
@@ -360,7 +364,7 @@ static void test_linear(int quick)
     int runs = quick ? 12 : 24, spp = quick ? 8 : 24;
     char json[4096];
     /* camera low in the thin part looking up the gradient past the light */
-    snprintf(json, sizeof json, single_fmt, vol, "\"sigma_t\": [1.2, 2.0, 0.8], \"albedo\": [0.7, 0.5, 0.9]", 1.0,
+    snprintf(json, sizeof json, single_fmt, scene_rel(vol), "\"sigma_t\": [1.2, 2.0, 0.8], \"albedo\": [0.7, 0.5, 0.9]", 1.0,
              "0.3, 0.6, 0.2", 50.0, "0, -1.5, -1.5", "0.2, 0.8, 0.5", spp, 0.0, 25.0, 25);
     ptpb_scene *s = phys_load(json, NULL, 0);
     struct phys_stats st;
@@ -421,7 +425,7 @@ static void test_smoke(int quick)
     write_smoke_vol(vol);
     int runs = 8;
     char json[4096], integ[768];
-    snprintf(json, sizeof json, smoke_fmt, vol, "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
+    snprintf(json, sizeof json, smoke_fmt, scene_rel(vol), "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
              quick ? 512 : 1024);
     ptpb_scene *sp = phys_load(json, NULL, 0);
     struct phys_stats ref;
@@ -446,7 +450,7 @@ static void test_smoke(int quick)
                  "{%s, \"max_bounces\": 3, \"iterations\": 8, \"photons_per_iteration\": %d,"
                  " \"spp_per_iteration\": 4}",
                  cases[k].integrator, photons);
-        snprintf(json, sizeof json, smoke_fmt, vol, integ, 1);
+        snprintf(json, sizeof json, smoke_fmt, scene_rel(vol), integ, 1);
         ptpb_scene *s = phys_load(json, NULL, 0);
         struct phys_stats st;
         t0 = render_now_seconds();
@@ -463,7 +467,7 @@ static void test_smoke(int quick)
              "{\"type\": \"ptpt\", \"max_bounces\": 3, \"iterations\": 32, \"spp_per_iteration\": %d,"
              " \"time_bandwidth\": 0.05}",
              quick ? 16 : 32);
-    snprintf(json, sizeof json, smoke_fmt, vol, integ, 1);
+    snprintf(json, sizeof json, smoke_fmt, scene_rel(vol), integ, 1);
     ptpb_scene *s = phys_load(json, NULL, 0);
     struct phys_stats st;
     t0 = render_now_seconds();
@@ -495,7 +499,7 @@ static void test_vdb(void)
         return;
     CHECK(medium_grid_write_vdb(vdb, "density", a, why, sizeof why) == PTPB_OK);
     char json[2048];
-    snprintf(json, sizeof json, smoke_fmt, vdb, "{\"type\": \"transient_path_tracer\"}", 1);
+    snprintf(json, sizeof json, smoke_fmt, scene_rel(vdb), "{\"type\": \"transient_path_tracer\"}", 1);
     ptpb_scene *s = phys_load(json, NULL, 0);
     const struct medium_grid *b = s->media[0].grid;
     CHECK(b && b->nx <= a->nx && b->ny <= a->ny && b->nz <= a->nz && b->nx >= 10);
