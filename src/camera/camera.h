@@ -18,5 +18,17 @@ struct camera {
 void camera_setup(struct camera *c, vec3 position, vec3 look_at, vec3 up);
 /* Unit direction through image point (px + u, py + v), u, v in [0, 1). */
 vec3 camera_ray_dir(const struct camera *c, int px, int py, double u, double v);
+/* The image point (fx, fy) = (px + u, py + v) whose camera_ray_dir is the unit direction
+ * d, the inverse of camera_ray_dir. Returns 0 (and leaves fx, fy) if d points behind the
+ * camera or outside the image [0, width) x [0, height). */
+int camera_raster(const struct camera *c, vec3 d, double *fx, double *fy);
+/* Solid-angle density of the direction of a camera ray whose image point is uniform over
+ * the whole image: 1 / (A cos^3 theta), A = 4 tan_half_x tan_half_y the image's area at
+ * unit distance, theta the angle between d and forward; 0 outside the image. With the box
+ * pixel filter this is also the pinhole's importance We(d) (per steradian, for the
+ * pinhole's delta position): a light path that reaches the camera along -d adds
+ * We(d) L to the pixel camera_raster names, as a sum over one light path per camera
+ * sample (then divided by the pixel's sample count like any camera sample). */
+double camera_pdf_dir(const struct camera *c, vec3 d);
 
 #endif

@@ -8,6 +8,7 @@ extern const struct integrator_desc integrator_progressive_photon_beams;
 extern const struct integrator_desc integrator_ptpt;
 extern const struct integrator_desc integrator_photon_beams;
 extern const struct integrator_desc integrator_photon_points;
+extern const struct integrator_desc integrator_transient_bdpt;
 
 static const struct integrator_desc *const table[] = {
     &integrator_transient_path_tracer,
@@ -15,6 +16,7 @@ static const struct integrator_desc *const table[] = {
     &integrator_ptpt,
     &integrator_photon_beams,
     &integrator_photon_points,
+    &integrator_transient_bdpt,
     NULL,
 };
 
