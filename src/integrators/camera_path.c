@@ -46,6 +46,21 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
     camera_path_deposit(c, opl, v, light);
 }
 
+double camera_path_segment_opl(const struct segment *g, double s)
+{
+    double opl = g->opl + g->eta * s;
+    if (!g->c->unwarp)
+        return opl;
+    return g->opl_first >= 0 ? opl - g->opl_first : 0.0;
+}
+
+double camera_path_gather_opl(const struct gather *g)
+{
+    if (!g->c->unwarp)
+        return g->opl;
+    return g->opl_first >= 0 ? g->opl - g->opl_first : 0.0;
+}
+
 rgb camera_path_segment_tr(const struct segment *g, double s)
 {
     rgb tr = medium_transmittance(g->m, s);
@@ -61,14 +76,16 @@ static double free_flight(const struct medium *m, rng *r)
     return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
 }
 
-/* Direct light at the diffuse vertex x that ends the camera path, opl metres from the
- * camera: one NEE sample (nee.c, the path tracer's), a pulse at its exact time, camera
- * opl + the shadow ray's opl (unwarp: the shadow ray's only). */
-static void nee_direct(const struct cam *c, const struct nee_vertex *x, double opl)
+/* Direct light at the diffuse vertex x of the camera path, opl metres from the camera:
+ * one NEE sample (nee.c, the path tracer's), a pulse at its exact time, camera opl + the
+ * shadow ray's opl (unwarp: less the camera's opl to its first non-specular vertex,
+ * opl_first, or all of it when x is that vertex, opl_first < 0). */
+static void nee_direct(const struct cam *c, const struct nee_vertex *x, double opl, double opl_first)
 {
     struct nee_contrib nc;
+    double cam = c->unwarp ? (opl_first >= 0 ? opl - opl_first : 0.0) : opl;
     if (nee_surface(c->s, x, c->r, &nc))
-        camera_path_deposit(c, (c->unwarp ? 0.0 : opl) + nc.opl, nc.v, nc.light);
+        camera_path_deposit(c, cam + nc.opl, nc.v, nc.light);
 }
 
 /* The beam query of a camera segment in region reg (a scattering medium) from o along w,
@@ -79,7 +96,7 @@ static double segment_query(const struct cam *c, struct region reg, vec3 o, vec3
                             int events, double t_hit, struct segment *g, struct beam_query *q)
 {
     const struct medium *m = &c->s->media[reg.medium];
-    *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays};
+    *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays, -1.0};
     double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
     double flight = c->short_rays ? free_flight(m, c->r) : INFINITY;
     *q = (struct beam_query){o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events, c->kernel->query};
@@ -99,7 +116,7 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
     struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
     rgb beta = rgb_gray(1.0);
-    double opl = 0.0;
+    double opl = 0.0, opl_first = -1.0; /* opl_first: at the final-gathering vertex */
     int events = 0;
     for (int guard = 0; guard < 10000; guard++) {
         /* past the window's reach nothing more of this path can be seen */
@@ -120,6 +137,7 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
                     struct segment g;
                     struct beam_query q;
                     flight = segment_query(c, reg, o, w, beta, opl, events, t_hit, &g, &q);
+                    g.opl_first = opl_first;
                     beam_bvh_query(c->bvh, &q, c->kernel->visit, &g);
                 }
                 if (c->short_rays) {
@@ -135,9 +153,10 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
         if (!hit || rgb_is_black(beta))
             return;
         opl += reg.eta * h.t;
-        /* an area light seen through the specular chain */
+        /* an area light seen through the specular chain (after a final-gathering bounce
+         * never: NEE took it there, or the caustic photons through specular chains) */
         const struct shape *sh = &s->shapes[h.shape];
-        if (sh->light >= 0) {
+        if (sh->light >= 0 && opl_first < 0) {
             rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
             camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
         }
@@ -147,13 +166,19 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
         if (!bsdf_is_delta(b)) {
             if (c->nee && events + 1 <= c->max_bounces) {
                 struct nee_vertex x = {h.p, h.n, v3_neg(w), b, reg, beta, 0}; /* no MIS */
-                nee_direct(c, &x, opl);
+                nee_direct(c, &x, opl, opl_first);
             }
+            /* final gathering: one diffuse bounce, and the lookups at the next diffuse
+             * vertex; here only the photons of purely specular paths (caustics), which
+             * the gather ray cannot reach from a point light */
+            int gather = c->final_gathering && opl_first < 0 && events + 2 <= c->max_bounces;
             if (c->grid && events + 1 <= c->max_bounces) {
-                struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
+                struct gather g = {c, b, h.n, v3_neg(w), beta, opl, opl_first, gather};
                 photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
             }
-            return;
+            if (!gather)
+                return;
+            opl_first = opl;
         }
         if (b->type != BSDF_NULL) {
             if (events + 1 > c->max_bounces)

@@ -4,8 +4,10 @@
  * medium kernel (kernels/kernel.h) gathers the iteration's beams, and at the diffuse end
  * vertex next-event estimation (nee.h) adds direct light and the surface kernel gathers
  * its surface photons (light after at least one specular or medium event); the kernels
- * deposit through camera_path_deposit_kernel, NEE as a pulse at its exact time. Depends
- * on the kernel interface only, never on a kernel. */
+ * deposit through camera_path_deposit_kernel, NEE as a pulse at its exact time. With
+ * final gathering the path takes one diffuse bounce from its first diffuse vertex (NEE
+ * and caustic photons there) and ends at the next one. Depends on the kernel interface
+ * only, never on a kernel. */
 #ifndef PTPB_INTEGRATORS_CAMERA_PATH_H
 #define PTPB_INTEGRATORS_CAMERA_PATH_H
 
@@ -44,6 +46,7 @@ struct cam {
     int px, py;
     rng *r;
     int nee; /* direct light at the diffuse end vertex by next-event estimation (nee.h) */
+    int final_gathering; /* one diffuse bounce from the first diffuse vertex before the lookups */
 };
 
 /* One medium segment of a camera path, for the medium kernels' visitors. */
@@ -55,6 +58,8 @@ struct segment {
     double opl;      /* camera -> segment start, metres */
     double eta;
     int short_ray;   /* the segment ends at a sampled free flight */
+    double opl_first; /* camera -> its first non-specular vertex (a final-gathering bounce
+                         before the segment), metres; -1 if the segment comes before it */
 };
 
 /* The camera side's transmittance to distance s along the segment, as the kernels weight
@@ -70,7 +75,15 @@ struct gather {
     vec3 n, wo;
     rgb beta;
     double opl;
+    double opl_first; /* as in struct segment: -1 if this is the first non-specular vertex */
+    int caustic_only; /* the final-gathering vertex: only photons of purely specular paths */
 };
+
+/* The camera part of a contribution's optical path (metres): at distance s along the
+ * segment, or at the gather vertex. With unwarp only what lies past the camera path's
+ * first non-specular vertex (0 before it), as the path tracer unwarps. */
+double camera_path_segment_opl(const struct segment *g, double s);
+double camera_path_gather_opl(const struct gather *g);
 
 /* A contribution v of light `light` arriving at optical path length opl (metres) after
  * emission: a pulse into its time bin (skipped if black or not finite). */

@@ -38,6 +38,12 @@
  *                                              free flight drawn per segment (weight
  *                                              Tr / P(flight > s), unbiased; the path ends
  *                                              there)
+ *   final_gathering        bool        false   one diffuse bounce from the camera path's
+ *                                              first diffuse vertex (NEE there, and only
+ *                                              the photons of purely specular paths, the
+ *                                              caustics); the beams along the gather ray
+ *                                              and NEE plus all photons at its next
+ *                                              diffuse vertex take the rest
  *
  * Algorithm (Eq. 19-20): every iteration i traces M light paths into beams (photons/),
  * builds a BVH over them with radius R_i, and renders spp_per_iteration camera samples per
@@ -66,8 +72,9 @@
  * integral over it, convolved exactly with the emission profile). Unwarp leaves out the
  * camera part. The 2D kernel integrates along the ray's chord through each beam's
  * cylinder instead (Eq. 10, 15-16); photon_points store scattering vertices as
- * zero-length beams and gather them with the point x beam 2D kernel. Not yet: final
- * gathering.
+ * zero-length beams and gather them with the point x beam 2D kernel. Final gathering
+ * (final_gathering): see the key; no light is counted twice (area lights hit by the gather
+ * ray are left out: NEE or the caustic photons at the first vertex took them).
  *
  * Files: this one is the settings and the progressive driver of the three methods; the
  * camera paths are camera_path.c, and each kernel is one file in kernels/ behind
@@ -104,7 +111,7 @@ struct pb_settings {
     enum pb_method method;
     int iterations, photons, spp;
     double radius, surface_radius, alpha, time_bandwidth, beta_t;
-    int progressive, long_beams, surface_photons;
+    int progressive, long_beams, surface_photons, final_gathering;
     const struct estimator_kernel *kernel;  /* the medium kernel (kernels/kernel.h) */
     const struct estimator_kernel *surface; /* the surface photon kernel */
     int footprint_exact;          /* 2D kernel: 1 = exponential time footprint, 0 = uniform (Eq. 16) */
@@ -120,12 +127,12 @@ struct pb_settings {
 static const char *const keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "kernel",
                                    "radius", "alpha", "time_bandwidth", "beta_t", "progressive",
                                    "long_beams", "surface_photons", "surface_radius", "temporal_kernel",
-                                   "footprint", "surface_kernel", "camera_rays", NULL};
+                                   "footprint", "surface_kernel", "camera_rays", "final_gathering", NULL};
 
 static const char *const point_keys[] = {"iterations", "photons_per_iteration", "spp_per_iteration", "radius",
                                          "alpha", "time_bandwidth", "beta_t", "progressive", "surface_photons",
                                          "surface_radius", "temporal_kernel", "surface_kernel", "camera_rays",
-                                         NULL};
+                                         "final_gathering", NULL};
 
 /* The default radius R_1 (metres), from what the camera sees: RADIUS_PIXELS times the
  * footprint of one pixel at the median depth seen by a 9 x 9 grid of camera rays. A ray's
@@ -260,6 +267,7 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
         (st = params_bool(&p, "progressive", !classic, &o->progressive)) ||
         (!points && (st = params_bool(&p, "long_beams", 0, &o->long_beams))) ||
         (st = params_bool(&p, "surface_photons", 1, &o->surface_photons)) ||
+        (st = params_bool(&p, "final_gathering", 0, &o->final_gathering)) ||
         (st = params_double(&p, "surface_radius", o->radius, &o->surface_radius)))
         return st;
     const char *tk, *sk, *cr;
@@ -328,6 +336,7 @@ static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, 
     film_setting_bool(film, "surface_photons", set->surface_photons);
     film_setting_number(film, "surface_radius_m", set->surface_radius);
     film_setting_string(film, "surface_kernel", set->surface_smooth ? "epanechnikov" : "box");
+    film_setting_bool(film, "final_gathering", set->final_gathering);
     film_setting_number(film, "time_bandwidth_ns", set->time_bandwidth);
     /* the default T_1 in film bins (0: the key, or no film window) */
     film_setting_number(film, "time_bandwidth_bins", set->time_bandwidth_bins);
@@ -353,8 +362,10 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
      * are cut. */
     int cut_chords = !(set->kernel->query == BEAM_QUERY_CHORD && !set->footprint_exact);
     struct time_window win;
-    time_window_init(&win, s, film->windowed, film->t_min_ns, film->t_max_ns, film->unwarp, set->time_bandwidth,
-                     set->kernel->query == BEAM_QUERY_CHORD);
+    /* unwarped, the camera adds no time before its first diffuse vertex; after a final
+     * gathering bounce it does, so then no lower cut (time_window.h) */
+    time_window_init(&win, s, film->windowed, film->t_min_ns, film->t_max_ns, film->unwarp && !set->final_gathering,
+                     set->time_bandwidth, set->kernel->query == BEAM_QUERY_CHORD);
     struct photon_settings ps = {set->photons, s->integrator.max_bounces, s->integrator.rr_depth, set->long_beams,
                                  set->surface_photons, film->seed,
                                  film->windowed && cut_chords ? film->t_max_ns + set->time_bandwidth : INFINITY,
@@ -378,7 +389,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     struct cam base = {s, film, &bvh, set->surface_photons ? &grid : NULL, set->radius, set->surface_radius,
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
-                       s->integrator.rr_depth, INFINITY, 0, 0, 0, NULL, set->surface_photons};
+                       s->integrator.rr_depth, INFINITY, 0, 0, 0, NULL, set->surface_photons,
+                       set->final_gathering};
     struct progress prog;
     progress_begin(&prog, set->iterations, "iterations", ctx->progress);
     int stop = 0, done = 0;

@@ -23,7 +23,9 @@
  * 1 <= events <= max_bounces - 1, it leaves a photon (before the bounce), for the surface
  * estimate; with no event yet (straight from the light through null boundaries and
  * unscattering media) it leaves none: the camera paths take that direct light by
- * next-event estimation (integrators/nee.c), so it is not counted twice.
+ * next-event estimation (integrators/nee.c), so it is not counted twice. A photon whose
+ * events were all specular is marked (photon.specular): with final gathering the camera's
+ * first diffuse vertex takes only those (caustics).
  * Unbounded media: a segment that meets no surface is cut by beam_cut_distance (nothing
  * later than the film window, or below 1e-4 transmittance, can be seen). */
 #include "photons/photon_tracer.h"
@@ -51,6 +53,7 @@ struct walk {
     struct spectral_throughput tp; /* throughput since emission (spectral MIS over the path) */
     double opl;    /* metres from emission to o */
     int events;
+    int diffuse;   /* a diffuse or medium event happened (else a caustic path) */
     int light;
 };
 
@@ -167,6 +170,7 @@ static int emit(struct tracer *t, struct walk *w)
     spectral_init(&w->tp, rng_uniform(t->r));
     w->opl = 0.0;
     w->events = 0;
+    w->diffuse = 0;
     w->light = li;
     return 1;
 }
@@ -244,6 +248,7 @@ static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
     if (!can_scatter)
         return -1;
     w->events++;
+    w->diffuse = 1;
     if (!survive(t, w))
         return -1;
     double pdf;
@@ -266,6 +271,7 @@ static void store_photon(struct tracer *t, const struct walk *w, const struct hi
     p->opl0 = w->opl;
     p->light = w->light;
     p->events = w->events;
+    p->specular = !w->diffuse;
 }
 
 /* Scattering at a surface hit (adjoint BSDF weight). Returns 0 if the photon ends. */
@@ -282,6 +288,7 @@ static int surface_vertex(struct tracer *t, struct walk *w, const struct hit *h)
         if (w->events >= t->last_event)
             return 0;
         w->events++;
+        w->diffuse |= !bsdf_is_delta(b);
     }
     struct bsdf_sample bs;
     if (!bsdf_sample(b, h->n, v3_neg(w->d), rng_uniform(t->r), rng_uniform(t->r), &bs))

@@ -27,6 +27,7 @@ struct photon {
     double opl0;     /* optical path length from emission to p, metres */
     int light;
     int events;      /* scattering events before p */
+    int specular;    /* 1 if all of them were specular (a caustic photon: final gathering) */
 };
 
 struct photon_arena {

@@ -38,8 +38,7 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     rgb v = rgb_mul(rgb_mul(g->beta, b->phi), rgb_mul(m->sigma_s, rgb_mul(tr_b, tr_r)));
     v = rgb_scale(v, k1 * ph / h->sin_theta);
     double opl = b->opl0 + b->eta * h->s_b;
-    if (!c->unwarp)
-        opl += g->opl + g->eta * h->s_r;
+    opl += camera_path_segment_opl(g, h->s_r);
     if (m->delay.type != DELAY_NONE)
         opl += units_ns_to_opl(medium_sample_delay_ns(m, c->r));
     camera_path_deposit_kernel(c, opl, v, b->light);

@@ -37,10 +37,8 @@ static void visit_beam2d(void *ctx, const struct beam_hit *h)
     double cs = v3_dot(g->w, b->d), a = h->s_lo, len = h->s_hi - h->s_lo;
     double sb_a = h->s_b + (a - h->s_r) * cs, sb_b = h->s_b + (h->s_hi - h->s_r) * cs;
     double opl_a = b->opl0 + b->eta * sb_a, opl_b = b->opl0 + b->eta * sb_b;
-    if (!c->unwarp) {
-        opl_a += g->opl + g->eta * a;
-        opl_b += g->opl + g->eta * h->s_hi;
-    }
+    opl_a += camera_path_segment_opl(g, a);
+    opl_b += camera_path_segment_opl(g, h->s_hi);
     double delay = m->delay.type != DELAY_NONE ? medium_sample_delay_ns(m, c->r) : 0.0;
     double ph = phase_eval(&m->phase, -cs);
     rgb base = rgb_scale(rgb_mul(rgb_mul(g->beta, b->phi), m->sigma_s), ph / (PTPB_PI * c->R * c->R));

@@ -21,9 +21,7 @@ static void visit_point(void *ctx, const struct beam_hit *h)
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
     rgb v = rgb_mul(rgb_mul(g->beta, b->phi), camera_path_segment_tr(g, h->s_r));
     v = rgb_scale(v, ph / (PTPB_PI * c->R * c->R));
-    double opl = b->opl0;
-    if (!c->unwarp)
-        opl += g->opl + g->eta * h->s_r;
+    double opl = b->opl0 + camera_path_segment_opl(g, h->s_r);
     camera_path_deposit_kernel(c, opl, v, b->light);
 }
 

@@ -17,13 +17,15 @@
 static void visit_photon(void *ctx, const struct photon *p, double dist2)
 {
     const struct gather *g = ctx;
+    if (g->caustic_only && !p->specular)
+        return;
     rgb f = bsdf_eval(g->b, g->n, g->wo, p->wi);
     if (rgb_is_black(f))
         return;
     double r2 = g->c->R_s * g->c->R_s;
     double k = g->c->surface_smooth ? 2.0 * fmax(0.0, 1.0 - dist2 / r2) : 1.0;
     rgb v = rgb_scale(rgb_mul(rgb_mul(g->beta, f), p->phi), k / (PTPB_PI * r2));
-    camera_path_deposit_kernel(g->c, p->opl0 + (g->c->unwarp ? 0.0 : g->opl), v, p->light);
+    camera_path_deposit_kernel(g->c, p->opl0 + camera_path_gather_opl(g), v, p->light);
 }
 
 const struct estimator_kernel estimator_surface_photon_2d = {
