@@ -108,6 +108,12 @@ struct sample {
     rgb le;        /* its emission over the emission pdfs: scales y_1 .. */
 };
 
+/* What a walk has crossed since its last vertex (null boundaries pass). */
+struct crossing {
+    rgb tr;     /* transmittance */
+    double opl; /* optical path, metres */
+};
+
 /* A random walk's state. */
 struct walker {
     vec3 o, d;
@@ -192,14 +198,14 @@ static double pdf_area(const struct bdpt *b, const struct vertex *v, vec3 w_prev
 
 /* The densities that a connection rewrites (see mis_weight). */
 struct rewrite {
-    double y1, y2; /* pdf_rev of y_{s-1}, y_{s-2} */
-    double z1, z2; /* pdf_rev of z_{t-1}, z_{t-2} */
+    double y1, y2;   /* pdf_rev of y_{s-1}, y_{s-2} */
+    double z1, z2;   /* pdf_rev of z_{t-1}, z_{t-2} */
+    int light_delta; /* the path's light is a point or spot: no strategy can hit it */
 };
 
 /* Power-heuristic weight of strategy (s, t) for the path y_0 .. y_{s-1} z_{t-1} .. z_0,
  * by the ratios p_j / p_s of the other strategies' densities. */
-static double mis_weight(const struct ptpb_scene *sc, const struct vertex *y, int s, const struct vertex *z, int t,
-                         const struct rewrite *rw)
+static double mis_weight(const struct vertex *y, int s, const struct vertex *z, int t, const struct rewrite *rw)
 {
     double sum = 1.0, r = 1.0;
     for (int i = t - 1; i >= 1; i--) { /* the connection moves towards the camera */
@@ -212,7 +218,7 @@ static double mis_weight(const struct ptpb_scene *sc, const struct vertex *y, in
     for (int i = s - 1; i >= 0; i--) { /* towards the light */
         double rev = i == s - 1 ? rw->y1 : i == s - 2 ? rw->y2 : y[i].pdf_rev;
         r *= remap0(rev) / remap0(y[i].pdf_fwd);
-        int prev_delta = i > 0 ? y[i - 1].delta : light_is_delta(&sc->lights[y[0].light]);
+        int prev_delta = i > 0 ? y[i - 1].delta : rw->light_delta;
         if (!y[i].delta && !prev_delta)
             sum += r * r;
     }
@@ -221,11 +227,20 @@ static double mis_weight(const struct ptpb_scene *sc, const struct vertex *y, in
 
 /* ---------------------------------------------------------------- deposits */
 
-static void deposit(const struct sample *x, struct ptpb_film *f, int px, int py, double opl, rgb v, int light)
+/* A contribution v of light `light` to the sample's pixel, opl metres after emission. */
+static void deposit(const struct sample *x, double opl, rgb v, int light)
 {
     if (!rgb_is_finite(v) || rgb_is_black(v))
         return;
-    film_deposit(f, px, py, units_opl_to_ns(opl), v, &x->b->s->lights[light].profile);
+    film_deposit(x->b->film, x->px, x->py, units_opl_to_ns(opl), v, &x->b->s->lights[light].profile);
+}
+
+/* A light-tracing contribution to pixel (px, py), into this thread's splat film. */
+static void splat(const struct sample *x, int px, int py, double opl, rgb v)
+{
+    if (!rgb_is_finite(v) || rgb_is_black(v))
+        return;
+    film_deposit(x->splat, px, py, units_opl_to_ns(opl), v, &x->b->s->lights[x->light].profile);
 }
 
 /* Value of scattering at v between the unit directions w_from and w_to (both away from
@@ -250,8 +265,7 @@ static double unwarped(const struct sample *x, double opl, double first) { retur
 /* ---------------------------------------------------------------- strategies */
 
 /* s = 0: the camera walk reached emitter e (a temporary vertex in z[nz]) from z[nz - 1]. */
-static void strategy_emitter(struct sample *x, const struct walker *wk, const struct hit *h, rgb seg_tr,
-                             double seg_opl)
+static void strategy_emitter(struct sample *x, const struct walker *wk, const struct hit *h, const struct crossing *cr)
 {
     const struct ptpb_scene *s = x->b->s;
     int li = s->shapes[h->shape].light;
@@ -267,14 +281,14 @@ static void strategy_emitter(struct sample *x, const struct walker *wk, const st
     e->n = h->n;
     e->wo = v3_neg(wk->d);
     e->b = &s->bsdfs[s->shapes[h->shape].bsdf];
-    e->seg_tr = seg_tr;
-    e->pdf_fwd = wk->pdf_dir * to_area(x->b, prev->p, e) * flight(seg_tr, e);
-    double opl = prev->opl + prev->delay + seg_opl, first = prev->first >= 0 ? prev->first : opl;
-    struct rewrite rw = {0, 0, 0, 0};
+    e->seg_tr = cr->tr;
+    e->pdf_fwd = wk->pdf_dir * to_area(x->b, prev->p, e) * flight(cr->tr, e);
+    double opl = prev->opl + prev->delay + cr->opl, first = prev->first >= 0 ? prev->first : opl;
+    struct rewrite rw = {0, 0, 0, 0, 0};
     rw.z1 = scene_light_pmf(s, li) / s->shapes[l->shape].area;
-    rw.z2 = emit_pdf_dir(l, h->n, e->wo) * to_area(x->b, h->p, prev) * flight(seg_tr, prev);
-    double w = mis_weight(s, NULL, 0, x->z, x->nz + 1, &rw);
-    deposit(x, x->b->film, x->px, x->py, unwarped(x, opl, first), rgb_scale(rgb_mul(wk->w.beta, le), w), li);
+    rw.z2 = emit_pdf_dir(l, h->n, e->wo) * to_area(x->b, h->p, prev) * flight(cr->tr, prev);
+    double w = mis_weight(NULL, 0, x->z, x->nz + 1, &rw);
+    deposit(x, unwarped(x, opl, first), rgb_scale(rgb_mul(wk->w.beta, le), w), li);
 }
 
 /* s = 1: next-event estimation from camera vertex z = z[nz - 1]. */
@@ -314,9 +328,10 @@ static void strategy_nee(struct sample *x)
     double emit = area ? cos_l * PTPB_INV_PI : emit_pdf_dir(l, y0.n, v3_neg(ls.wi));
     rw.z1 = emit * to_area(x->b, ls.p, z) * flight(tr, z);
     rw.z2 = pdf_area(x->b, z, ls.wi, zp, z->seg_tr);
-    double w = mis_weight(s, &y0, 1, x->z, x->nz, &rw);
+    rw.light_delta = light_is_delta(l);
+    double w = mis_weight(&y0, 1, x->z, x->nz, &rw);
     rgb v = rgb_scale(rgb_mul(rgb_mul(z->thr, f), rgb_mul(ls.li, tr)), w / (pmf * rgb_avg(z->dpdf)));
-    deposit(x, x->b->film, x->px, x->py, unwarped(x, z->opl + z->delay + opl_c, z->first), v, li);
+    deposit(x, unwarped(x, z->opl + z->delay + opl_c, z->first), v, li);
 }
 
 /* s >= 2, t >= 2: y[s - 1] joined to z = z[nz - 1]. */
@@ -344,11 +359,12 @@ static void strategy_connect(struct sample *x, int s_)
     rw.y2 = pdf_area(x->b, y, w, yp, y->seg_tr);
     rw.z1 = pdf_area(x->b, y, y->wo, z, tr);
     rw.z2 = pdf_area(x->b, z, v3_neg(w), zp, z->seg_tr);
-    double mw = mis_weight(s, x->y, s_, x->z, x->nz, &rw);
+    rw.light_delta = light_is_delta(&s->lights[x->light]);
+    double mw = mis_weight(x->y, s_, x->z, x->nz, &rw);
     rgb v = rgb_mul(rgb_mul(x->le, rgb_mul(y->thr, z->thr)), rgb_mul(rgb_mul(fy, fz), tr));
     v = rgb_scale(v, mw / (dist2 * rgb_avg(rgb_mul(y->dpdf, z->dpdf))));
     double opl = y->opl + y->delay + opl_c + z->opl + z->delay;
-    deposit(x, x->b->film, x->px, x->py, unwarped(x, opl, z->first), v, x->light);
+    deposit(x, unwarped(x, opl, z->first), v, x->light);
 }
 
 /* t = 1: y[s - 1] joined to the pinhole, splatted to the pixel that sees it. */
@@ -384,16 +400,16 @@ static void strategy_camera(struct sample *x, int s_)
     c.kind = VERTEX_CAMERA;
     c.p = cam->position;
     c.pdf_fwd = 1.0;
-    struct rewrite rw = {0, 0, 0, 0};
+    struct rewrite rw = {0, 0, 0, 0, light_is_delta(&s->lights[x->light])};
     rw.y1 = we * to_area(x->b, cam->position, y) * flight(tr, y);
     rw.y2 = s_ >= 2 ? pdf_area(x->b, y, w, &x->y[s_ - 2], y->seg_tr) : 0.0;
-    double mw = mis_weight(s, x->y, s_, &c, 1, &rw);
+    double mw = mis_weight(x->y, s_, &c, 1, &rw);
     rgb v = rgb_scale(rgb_mul(f, tr), we * mw / (dist2 * rgb_avg(y->dpdf)));
     int px = (int)fx, py = (int)fy;
     px = px < cam->width ? px : cam->width - 1;
     py = py < cam->height ? py : cam->height - 1;
     double opl = y->opl + y->delay + opl_c;
-    deposit(x, x->splat, px, py, x->b->unwarp ? opl - opl_c : opl, v, x->light);
+    splat(x, px, py, x->b->unwarp ? opl - opl_c : opl, v);
 }
 
 /* All strategies that end at the new camera vertex z[nz - 1] (non-specular). */
@@ -409,7 +425,7 @@ static void connect_camera_vertex(struct sample *x)
 /* ---------------------------------------------------------------- random walks */
 
 static struct vertex *new_vertex(struct vertex *path, int n, enum vertex_kind kind, const struct walker *wk,
-                                 rgb seg_tr, double seg_opl)
+                                 const struct crossing *cr)
 {
     struct vertex *v = &path[n], *prev = &path[n - 1];
     memset(v, 0, sizeof *v);
@@ -418,8 +434,8 @@ static struct vertex *new_vertex(struct vertex *path, int n, enum vertex_kind ki
     v->reg = wk->reg;
     v->thr = wk->w.thr;
     v->dpdf = wk->w.dpdf;
-    v->seg_tr = seg_tr;
-    v->opl = prev->opl + prev->delay + seg_opl;
+    v->seg_tr = cr->tr;
+    v->opl = prev->opl + prev->delay + cr->opl;
     v->first = prev->first;
     v->light = -1;
     return v;
@@ -446,8 +462,7 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
 {
     const struct bdpt *b = x->b;
     const struct ptpb_scene *s = b->s;
-    rgb seg_tr = rgb_gray(1.0);
-    double seg_opl = 0.0;
+    struct crossing cr = {rgb_gray(1.0), 0.0};
     for (int guard = 0; guard < 100000; guard++) {
         struct hit h;
         int hit = geometry_intersect(s->geometry, wk->o, wk->d, 0.0, INFINITY, &h);
@@ -460,15 +475,15 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
             spectral_flight(&wk->w, ms.f, ms.pdf);
             if (rgb_is_black(wk->w.beta))
                 return;
-            seg_tr = rgb_mul(seg_tr, medium_transmittance(m, ms.t));
+            cr.tr = rgb_mul(cr.tr, medium_transmittance(m, ms.t));
             if (ms.scattered) {
-                seg_opl += wk->reg.eta * ms.t;
+                cr.opl += wk->reg.eta * ms.t;
                 if (*n >= b->max_n)
                     return;
-                struct vertex *v = new_vertex(path, *n, VERTEX_MEDIUM, wk, seg_tr, seg_opl);
+                struct vertex *v = new_vertex(path, *n, VERTEX_MEDIUM, wk, &cr);
                 v->p = v3_madd(wk->o, wk->d, ms.t);
                 v->m = m;
-                v->pdf_fwd = wk->pdf_dir * to_area(b, path[*n - 1].p, v) * flight(seg_tr, v);
+                v->pdf_fwd = wk->pdf_dir * to_area(b, path[*n - 1].p, v) * flight(cr.tr, v);
                 if (v->first < 0)
                     v->first = v->opl;
                 v->delay = units_ns_to_opl(medium_sample_delay_ns(m, x->r));
@@ -485,19 +500,18 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
                 wk->o = v->p;
                 wk->d = wi;
                 wk->pdf_dir = pdf;
-                seg_tr = rgb_gray(1.0);
-                seg_opl = 0.0;
+                cr = (struct crossing){rgb_gray(1.0), 0.0};
                 continue;
             }
         }
         if (!hit)
             return;
-        seg_opl += wk->reg.eta * h.t;
+        cr.opl += wk->reg.eta * h.t;
         const struct shape *sh = &s->shapes[h.shape];
         const struct bsdf *bs = &s->bsdfs[sh->bsdf];
         if (wk->camera && sh->light >= 0) {
             x->nz = *n;
-            strategy_emitter(x, wk, &h, seg_tr, seg_opl);
+            strategy_emitter(x, wk, &h, &cr);
         }
         if (bs->type == BSDF_NULL) { /* not a vertex: cross and go on */
             region_cross(s, sh, v3_dot(wk->d, h.n) < 0, &wk->reg);
@@ -507,12 +521,12 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
         /* a surface vertex */
         if (*n >= b->max_n)
             return;
-        struct vertex *v = new_vertex(path, *n, VERTEX_SURFACE, wk, seg_tr, seg_opl);
+        struct vertex *v = new_vertex(path, *n, VERTEX_SURFACE, wk, &cr);
         v->p = h.p;
         v->n = h.n;
         v->b = bs;
         v->delta = bsdf_is_delta(bs);
-        v->pdf_fwd = wk->pdf_dir * to_area(b, path[*n - 1].p, v) * flight(seg_tr, v);
+        v->pdf_fwd = wk->pdf_dir * to_area(b, path[*n - 1].p, v) * flight(cr.tr, v);
         if (!v->delta && v->first < 0)
             v->first = v->opl;
         (*n)++;
@@ -531,8 +545,7 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
         wk->o = offset_origin(h.p, h.n, smp.wi);
         wk->d = smp.wi;
         wk->pdf_dir = smp.delta ? 0.0 : smp.pdf;
-        seg_tr = rgb_gray(1.0);
-        seg_opl = 0.0;
+        cr = (struct crossing){rgb_gray(1.0), 0.0};
         if (!survive(x, wk, *n - 1) || rgb_is_black(wk->w.beta))
             return;
     }
