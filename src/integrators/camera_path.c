@@ -170,8 +170,9 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
             }
             /* final gathering: one diffuse bounce, and the lookups at the next diffuse
              * vertex; here only the photons of purely specular paths (caustics), which
-             * the gather ray cannot reach from a point light */
-            int gather = c->final_gathering && opl_first < 0 && events + 2 <= c->max_bounces;
+             * the gather ray cannot reach from a point light (not with surface_photons
+             * false: diffuse surfaces are black then) */
+            int gather = c->final_gathering && c->grid && opl_first < 0 && events + 2 <= c->max_bounces;
             if (c->grid && events + 1 <= c->max_bounces) {
                 struct gather g = {c, b, h.n, v3_neg(w), beta, opl, opl_first, gather};
                 photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
