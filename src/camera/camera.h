@@ -6,12 +6,15 @@
 
 #include "core/vec.h"
 
+struct nlos_camera;
+
 struct camera {
     int width, height;
     double fov_deg;
     vec3 position, forward, right, up; /* orthonormal */
     double tan_half_x, tan_half_y;
     int medium; /* medium the camera sits in (-1 vacuum) */
+    struct nlos_camera *nlos; /* type "nlos" (camera/nlos.h; owned); NULL: the pinhole */
 };
 
 /* Set up the basis from position, look_at and up; tan_half_* from fov and resolution. */

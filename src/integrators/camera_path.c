@@ -13,9 +13,12 @@
  * segment [0, s_surface) the medium kernel gathers the beams of the same medium within R
  * (the beam BVH query of the kernel's kind). max_bounces counts events as the path tracer
  * does: beams after k events are used by camera paths with s specular events when
- * k + 1 + s <= max_bounces. Unwarp leaves out the camera part of the time. */
+ * k + 1 + s <= max_bounces. Unwarp leaves out the camera part of the time. The nlos
+ * camera's path is its sensor point alone (a diffuse wall point: NEE and surface photons
+ * there; confocal scans are refused by the photon methods at load). */
 #include <math.h>
 
+#include "camera/nlos.h"
 #include "core/units.h"
 #include "film/film.h"
 #include "integrators/camera_path.h"
@@ -93,9 +96,43 @@ struct first_segment {
     double flight; /* the free flight drawn for it (short camera rays) */
 };
 
+/* The diffuse vertex h that ends a camera path (direction w, region reg, throughput beta,
+ * opl metres, `events` before it): direct light by NEE, the rest by the surface photon
+ * estimate. */
+static void diffuse_end(const struct cam *c, const struct hit *h, vec3 w, struct region reg, rgb beta, double opl,
+                        int events)
+{
+    const struct bsdf *b = &c->s->bsdfs[c->s->shapes[h->shape].bsdf];
+    if (events + 1 > c->max_bounces)
+        return;
+    if (c->nee) {
+        struct nee_vertex x = {h->p, h->n, v3_neg(w), b, reg, beta, 0}; /* no MIS */
+        nee_direct(c, &x, opl);
+    }
+    if (c->grid) {
+        struct gather g = {c, b, h->n, v3_neg(w), beta, opl};
+        photon_grid_query(c->grid, h->p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
+    }
+}
+
+/* The nlos camera (camera/nlos.h): the path is its sensor point on the wall (diffuse),
+ * reached from sensor_origin at the last leg's optical length (or 0). */
+static void trace_nlos(const struct cam *c)
+{
+    const struct nlos_camera *n = c->s->camera.nlos;
+    size_t k = (size_t)c->py * n->res[0] + c->px;
+    struct hit h = {n->dist[k], n->points[k], n->normals[k], n->shapes[k], 0};
+    struct region reg = {n->medium, region_medium_eta(c->s, n->medium)};
+    diffuse_end(c, &h, v3_normalize(v3_sub(h.p, n->sensor_origin)), reg, rgb_gray(1.0), n->sensor_opl[k], 0);
+}
+
 static void trace_camera(const struct cam *c, double u, double v, const struct first_segment *first)
 {
     const struct ptpb_scene *s = c->s;
+    if (s->camera.nlos) {
+        trace_nlos(c);
+        return;
+    }
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
     struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
     rgb beta = rgb_gray(1.0);
@@ -141,18 +178,10 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
             rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
             camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
         }
-        /* the path ends at the first diffuse surface: direct light by NEE, the rest by
-         * the surface photon estimate */
+        /* the path ends at the first diffuse surface */
         const struct bsdf *b = &s->bsdfs[sh->bsdf];
         if (!bsdf_is_delta(b)) {
-            if (c->nee && events + 1 <= c->max_bounces) {
-                struct nee_vertex x = {h.p, h.n, v3_neg(w), b, reg, beta, 0}; /* no MIS */
-                nee_direct(c, &x, opl);
-            }
-            if (c->grid && events + 1 <= c->max_bounces) {
-                struct gather g = {c, b, h.n, v3_neg(w), beta, opl};
-                photon_grid_query(c->grid, h.p, c->max_bounces - 1 - events, c->surface->visit_photon, &g);
-            }
+            diffuse_end(c, &h, w, reg, beta, opl, events);
             return;
         }
         if (b->type != BSDF_NULL) {
@@ -187,7 +216,7 @@ static int first_query(const struct cam *c, double u, double v, struct segment *
 {
     const struct ptpb_scene *s = c->s;
     struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
-    if (reg.medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1 ||
+    if (s->camera.nlos || reg.medium < 0 || !(0.0 <= c->camera_opl_max) || c->max_bounces < 1 ||
         !(rgb_max(s->media[reg.medium].sigma_s) > 0))
         return 0;
     vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);

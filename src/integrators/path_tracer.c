@@ -24,12 +24,18 @@
  * as T_{i+1} = T_i (i + alpha) / (i + 1) (default alpha 4/5, the 1D-kernel optimum); the
  * film averages the iterations (Eq. 19 of Marco et al. 2019).
  *
+ * The nlos camera (camera/nlos.h): a pixel's path starts at its sensor point on the wall,
+ * seen from sensor_origin (the first vertex, which counts as an event), with the time of
+ * the last leg when first_and_last_legs; confocal: the only light of the pixel's paths is
+ * the laser at its own sensor point (the scene is copied per sample with that light).
+ *
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 
+#include "camera/nlos.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "core/params.h"
@@ -270,12 +276,25 @@ static int surface_vertex(const struct tracer *t, struct path *p, const struct h
     return !rgb_is_black(p->w.beta);
 }
 
+/* The nlos camera's first vertex: the pixel's sensor point on the wall, reached from
+ * sensor_origin at opl = the last leg's optical length (or 0). Returns 0 if the path ends. */
+static int nlos_start(const struct tracer *t, struct path *p)
+{
+    const struct ptpb_scene *s = t->s;
+    const struct nlos_camera *n = s->camera.nlos;
+    size_t k = (size_t)t->py * n->res[0] + t->px;
+    struct hit h = {n->dist[k], n->points[k], n->normals[k], n->shapes[k], 0};
+    p->d = v3_normalize(v3_sub(h.p, n->sensor_origin));
+    p->opl = n->sensor_opl[k];
+    return surface_vertex(t, p, &h);
+}
+
 static void trace_sample(const struct tracer *t, double u, double v)
 {
     const struct ptpb_scene *s = t->s;
     struct path p;
     p.o = s->camera.position;
-    p.d = camera_ray_dir(&s->camera, t->px, t->py, u, v);
+    p.d = s->camera.nlos ? v3(0, 0, 1) : camera_ray_dir(&s->camera, t->px, t->py, u, v);
     p.reg.medium = s->camera.medium;
     p.reg.eta = region_medium_eta(s, s->camera.medium);
     spectral_init(&p.w, rng_uniform(t->r));
@@ -285,6 +304,8 @@ static void trace_sample(const struct tracer *t, double u, double v)
     p.last_delta = 1;
     p.last_pdf = 0;
     p.last_vertex = p.o;
+    if (s->camera.nlos && !nlos_start(t, &p))
+        return;
     for (int guard = 0; guard < 100000; guard++) {
         struct hit h;
         int hit = geometry_intersect(s->geometry, p.o, p.d, 0.0, INFINITY, &h);
@@ -312,6 +333,15 @@ static void sample(const void *user, int px, int py, rng *r, double u, double v)
     t.px = px;
     t.py = py;
     t.r = r;
+    const struct nlos_camera *n = t.s->camera.nlos;
+    if (n && n->scan == NLOS_CONFOCAL) {
+        /* the pixel's own laser spot is the only light */
+        struct ptpb_scene own = *t.s;
+        own.lights = &n->spots[(size_t)py * n->res[0] + px];
+        t.s = &own;
+        trace_sample(&t, u, v);
+        return;
+    }
     trace_sample(&t, u, v);
 }
 

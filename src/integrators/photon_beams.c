@@ -78,6 +78,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "camera/nlos.h"
 #include "core/params.h"
 #include "core/status.h"
 #include "film/film.h"
@@ -184,6 +185,10 @@ static double medium_depth(const struct ptpb_scene *s, vec3 o, vec3 w)
 static struct radius_choice default_radius(const struct ptpb_scene *s)
 {
     struct radius_choice rc = {0.01, 0.0, "bounds"};
+    const struct nlos_camera *wall = s->camera.nlos;
+    if (wall) /* the nlos camera gathers on the wall: one grid cell */
+        return (struct radius_choice){fmax(wall->size[0] / wall->res[0], wall->size[1] / wall->res[1]), 0.0,
+                                      "nlos_grid"};
     double diag = bbox_diagonal(s->bounds);
     const struct camera *cam = &s->camera;
     /* the angle one pixel spans at the image centre */
@@ -229,6 +234,8 @@ static double default_bandwidth_bins(enum pb_method method)
 /* PB_CLASSIC: the same keys, with the 2D kernel, the uniform footprint and a fixed radius
  * by default. PB_POINTS: no kernel, footprint or long_beams. The temporal kernel is on by
  * default for the progressive methods (T_1 = default_bandwidth_bins film bins). */
+static const char *const method_names[] = {"progressive_photon_beams", "photon_beams", "photon_points"};
+
 static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method method, struct pb_settings *o)
 {
     struct params p;
@@ -288,6 +295,10 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
                             "short camera rays need the exponential footprint with the 2d kernel, got \"uniform\"");
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
+    if (s->camera.nlos && s->camera.nlos->scan == NLOS_CONFOCAL)
+        return error_set(PTPB_ERR_SCENE, "%s: camera.scan: \"confocal\" is not supported by %s (it would take one "
+                         "photon pass per scan point); use scan \"single\" or transient_path_tracer / ptpt", s->path,
+                         method_names[method]);
     if (!(o->surface_radius > 0))
         return params_error(&p, "surface_radius", "must be > 0 metres, got %g", o->surface_radius);
     if (!(o->alpha > 0 && o->alpha < 1))
@@ -299,7 +310,6 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
 
 /* ---------------------------------------------------------------- the progressive driver */
 
-static const char *const method_names[] = {"progressive_photon_beams", "photon_beams", "photon_points"};
 
 /* The effective settings, for meta.json's "method_settings" (units in the keys). */
 static void record_settings(struct ptpb_film *film, const struct ptpb_scene *s, const struct pb_settings *set,

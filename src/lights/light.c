@@ -45,7 +45,8 @@ int light_sample_from(const struct light *l, const struct shape *shapes, vec3 x,
 {
     switch (l->type) {
     case LIGHT_POINT:
-    case LIGHT_SPOT: {
+    case LIGHT_SPOT:
+    case LIGHT_LASER: {
         vec3 d = v3_sub(l->position, x);
         double dist2 = v3_length2(d);
         if (dist2 <= 0)
@@ -53,7 +54,9 @@ int light_sample_from(const struct light *l, const struct shape *shapes, vec3 x,
         s->p = l->position;
         s->dist = sqrt(dist2);
         s->wi = v3_scale(d, 1.0 / s->dist);
-        double falloff = l->type == LIGHT_SPOT ? light_spot_falloff(l, v3_neg(s->wi)) : 1.0;
+        double falloff = l->type == LIGHT_SPOT    ? light_spot_falloff(l, v3_neg(s->wi))
+                         : l->type == LIGHT_LASER ? -v3_dot(l->axis, s->wi) /* Lambertian lobe */
+                                                  : 1.0;
         if (falloff <= 0)
             return 0;
         s->li = rgb_scale(l->intensity, falloff / dist2);
@@ -96,6 +99,9 @@ rgb light_total_power(struct light *l, const struct shape *shapes)
         break;
     case LIGHT_AREA:
         p = rgb_scale(l->radiance, PTPB_PI * shapes[l->shape].area);
+        break;
+    case LIGHT_LASER:
+        p = rgb_scale(l->intensity, PTPB_PI);
         break;
     }
     l->power = rgb_avg(p);

@@ -1,4 +1,7 @@
-/* light.h - point, spot and area lights, and their emission time profiles.
+/* light.h - point, spot, area and laser-spot lights, and their emission time profiles.
+ * A laser spot (the nlos camera's, camera/nlos.h) is a collimated pulse of power P hitting
+ * a diffuse wall of albedo rho at `position` (normal `axis`): the wall re-emits it as a
+ * Lambertian point, intensity I(w) = P rho / pi * max(0, cos(axis, w)) W/sr, power P rho.
  * A pulse emits, in 1 ns-equivalent, the light's power (so time-integrated frames sum to
  * the steady-state image); "continuous" switches the light on at t0 and leaves it on;
  * "gaussian" emits a Gaussian pulse of the given FWHM centred at t0. */
@@ -18,15 +21,15 @@ struct emission_profile {
     double fwhm_ns; /* Gaussian full width at half maximum, ns */
 };
 
-enum light_type { LIGHT_POINT, LIGHT_SPOT, LIGHT_AREA };
+enum light_type { LIGHT_POINT, LIGHT_SPOT, LIGHT_AREA, LIGHT_LASER };
 
 struct light {
     enum light_type type;
     char name[64];
-    rgb intensity;         /* point, spot (on the axis): W/sr */
+    rgb intensity;         /* point, spot (on the axis), laser (along the normal): W/sr */
     rgb radiance;          /* area: W / (sr m^2), emitted from the front side */
-    vec3 position;         /* point, spot */
-    vec3 axis;             /* spot: unit direction of the cone */
+    vec3 position;         /* point, spot, laser (the spot on the wall) */
+    vec3 axis;             /* spot: unit direction of the cone; laser: the wall's normal */
     double cos_start;      /* spot: full intensity inside this cosine */
     double cos_end;        /* spot: zero outside this cosine */
     int shape;             /* area: the emitting shape */

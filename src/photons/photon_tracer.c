@@ -3,7 +3,8 @@
  * Emission (Eq. 11): a light is picked by power (pmf), then point lights emit uniformly
  * over the sphere, spots uniformly over the cone of cos_end (weighted by the falloff),
  * area lights from a uniform point by area in a cosine-weighted direction of the front
- * side. Flux = emitted radiance or intensity / (pdfs * pmf * M): exactly power / (pmf M)
+ * side, laser spots (the nlos camera's) from the spot in a cosine-weighted direction around
+ * the wall's normal. Flux = emitted radiance or intensity / (pdfs * pmf * M): exactly power / (pmf M)
  * for point and area lights.
  * Walk (Eq. 12): free flight in media driven by one hero channel per path with spectral
  * MIS over the whole path (media/spectral.h, as the path tracer), exact phase
@@ -144,6 +145,14 @@ static int emit(struct tracer *t, struct walk *w)
         w->d = v3_normalize(frame_to_world(&f, sample_uniform_cone(u1, u2, l->cos_end)));
         double falloff = light_spot_falloff(l, w->d);
         w->phi0 = rgb_scale(l->intensity, falloff * 2.0 * PTPB_PI * one_minus * scale);
+        break;
+    }
+    case LIGHT_LASER: {
+        /* the wall's Lambertian re-emission: I cos / (cos / pi) */
+        frame f = frame_from_normal(l->axis);
+        w->d = v3_normalize(frame_to_world(&f, sample_cosine_hemisphere(u1, u2)));
+        w->o = offset_origin(l->position, l->axis, w->d);
+        w->phi0 = rgb_scale(l->intensity, PTPB_PI * scale);
         break;
     }
     case LIGHT_AREA: {

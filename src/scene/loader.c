@@ -22,6 +22,8 @@
 #include "core/params.h"
 #include "core/status.h"
 #include "integrators/integrator.h"
+#include "camera/nlos.h"
+#include "scene/nlos_setup.h"
 #include "scene/scene.h"
 
 #define TRY(expr)                                                                        \
@@ -775,12 +777,37 @@ static ptpb_status camera_options(struct params *p)
     const char *type = "pinhole", *filter = "box";
     TRY(params_string(p, "type", "pinhole", &type));
     if (strcmp(type, "pinhole") != 0)
-        return params_error(p, "type", "camera type \"%s\" is not supported (supported: pinhole)", type);
+        return params_error(p, "type", "camera type \"%s\" is not supported (supported: pinhole, nlos)", type);
     params_get(p, "tonemap"); /* Tungsten's; PNGs are tonemapped by the writers */
     TRY(params_string(p, "reconstruction_filter", "box", &filter));
     if (strcmp(filter, "box") != 0)
         warn("%s: %s.reconstruction_filter: only the box filter is implemented (\"%s\" ignored)",
              p->file, p->path, filter);
+    return PTPB_OK;
+}
+
+/* An "nlos" camera (scene/nlos_setup.c reads its keys): a film of the grid's resolution,
+ * and its laser as the scene's only light (placed on the wall by nlos_setup). */
+static ptpb_status load_nlos_camera(struct loader *L, struct params *p)
+{
+    struct ptpb_scene *s = L->s;
+    int m;
+    TRY(resolve_medium(L, p, "medium", &m));
+    TRY(nlos_parse(p, m, &s->camera.nlos));
+    if (s->n_lights > 0)
+        return params_error(p, "type", "an nlos camera's laser is the scene's only light; the scene has %d other "
+                            "(\"%s\" first): remove them", s->n_lights, s->lights[0].name);
+    struct light *l = realloc(s->lights, sizeof *l * (size_t)(s->n_lights + 1));
+    if (!l)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory", L->file);
+    s->lights = l;
+    l = new_light(L, LIGHT_LASER, "laser");
+    l->position = s->camera.nlos->center;
+    s->camera.width = s->camera.nlos->res[0];
+    s->camera.height = s->camera.nlos->res[1];
+    s->camera.position = s->camera.nlos->sensor_origin;
+    s->camera.medium = m;
+    params_warn_unused(p);
     return PTPB_OK;
 }
 
@@ -794,6 +821,10 @@ static ptpb_status load_camera(struct loader *L, struct params *root)
         return params_error(root, "camera", "missing (required)");
     struct params p;
     child_params(&p, root, "camera", 0, v);
+    const char *type;
+    TRY(params_string(&p, "type", "pinhole", &type));
+    if (strcmp(type, "nlos") == 0)
+        return load_nlos_camera(L, &p);
     TRY(camera_options(&p));
     TRY(parse_resolution(&p, &c->width, &c->height));
     TRY(params_double(&p, "fov", 45.0, &c->fov_deg));
@@ -1181,6 +1212,8 @@ static ptpb_status interpret(struct loader *L)
     if (L->s->n_lights == 0)
         warn("%s: the scene has no light (it renders black)", L->file);
     TRY(scene_finalize(L->s));
+    if (L->s->camera.nlos)
+        TRY(nlos_setup(L->s));
     const struct integrator_desc *desc = integrator_find(L->s->integrator.type);
     return desc->parse ? desc->parse(L->s, &L->s->integrator.settings) : PTPB_OK;
 }

@@ -10,6 +10,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "camera/nlos.h"
 #include "core/status.h"
 #include "integrators/integrator.h"
 
@@ -120,6 +121,7 @@ void ptpb_scene_destroy(ptpb_scene *scene)
     geometry_destroy(scene->geometry);
     free(scene->shapes);
     free(scene->lights);
+    nlos_camera_destroy(scene->camera.nlos);
     free(scene->light_cdf);
     free(scene->bsdfs);
     free(scene->media);
@@ -259,6 +261,12 @@ static void print_light(const struct ptpb_scene *s, const struct light *l, FILE 
         print_rgb(f, l->intensity);
         fprintf(f, " W/sr");
         break;
+    case LIGHT_LASER:
+        fprintf(f, "laser spot at (%g, %g, %g), normal (%.3g, %.3g, %.3g), intensity ", l->position.x,
+                l->position.y, l->position.z, l->axis.x, l->axis.y, l->axis.z);
+        print_rgb(f, l->intensity);
+        fprintf(f, " W/sr along the normal");
+        break;
     case LIGHT_AREA:
         fprintf(f, "area (shape [%d]), radiance ", l->shape);
         print_rgb(f, l->radiance);
@@ -283,9 +291,18 @@ static void print_settings(const struct ptpb_scene *s, FILE *f)
 {
     const struct camera *c = &s->camera;
     const struct transient_settings *t = &s->transient;
-    fprintf(f, "camera: pinhole %dx%d, fov %g deg, at (%g, %g, %g) looking (%.3g, %.3g, %.3g), in %s\n",
-            c->width, c->height, c->fov_deg, c->position.x, c->position.y, c->position.z, c->forward.x,
-            c->forward.y, c->forward.z, medium_name(s, c->medium));
+    const struct nlos_camera *n = c->nlos;
+    if (n)
+        fprintf(f, "camera: nlos %s scan, %dx%d sensor points over %g x %g m around (%g, %g, %g), sensor at (%g, %g, "
+                "%g), laser at (%g, %g, %g), first and last legs %s, wall front in %s\n",
+                n->scan == NLOS_CONFOCAL ? "confocal" : "single", n->res[0], n->res[1], n->size[0], n->size[1],
+                n->center.x, n->center.y, n->center.z, n->sensor_origin.x, n->sensor_origin.y, n->sensor_origin.z,
+                n->laser_origin.x, n->laser_origin.y, n->laser_origin.z, n->legs ? "timed" : "not timed",
+                medium_name(s, n->medium));
+    else
+        fprintf(f, "camera: pinhole %dx%d, fov %g deg, at (%g, %g, %g) looking (%.3g, %.3g, %.3g), in %s\n",
+                c->width, c->height, c->fov_deg, c->position.x, c->position.y, c->position.z, c->forward.x,
+                c->forward.y, c->forward.z, medium_name(s, c->medium));
     if (t->enabled)
         fprintf(f, "transient: %g .. %g ns, %d bins of %.4g ns%s\n", t->t_min_ns, t->t_max_ns, t->bins,
                 (t->t_max_ns - t->t_min_ns) / t->bins, t->unwarp ? ", unwarped" : "");
