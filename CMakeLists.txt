@@ -36,6 +36,18 @@ pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 find_path(OPENEXRCORE_INCLUDE_DIR openexr.h PATH_SUFFIXES OpenEXR REQUIRED)
 find_library(OPENEXRCORE_LIBRARY NAMES OpenEXRCore OpenEXRCore-3_1 REQUIRED)
 
+# Optional: HDF5 (libhdf5-dev) for the nlos camera's capture.hdf5 (src/film/capture_hdf5.c);
+# without it ptpb builds, warns instead of writing it, and the HDF5 tests skip.
+option(PTPB_HDF5 "Write capture.hdf5 (nlos camera) when libhdf5 is found" ON)
+if(PTPB_HDF5)
+  pkg_check_modules(HDF5 IMPORTED_TARGET hdf5)
+endif()
+if(HDF5_FOUND)
+  message(STATUS "HDF5 found: capture.hdf5 enabled")
+else()
+  message(WARNING "HDF5 (libhdf5-dev) not found or disabled: the nlos camera will not write capture.hdf5")
+endif()
+
 file(GLOB_RECURSE PTPB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 add_library(ptpb_lib STATIC ${PTPB_SOURCES})
 set_target_properties(ptpb_lib PROPERTIES OUTPUT_NAME ptpb)
@@ -43,6 +55,10 @@ target_include_directories(ptpb_lib PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE $
 target_include_directories(ptpb_lib PRIVATE ${OPENEXRCORE_INCLUDE_DIR})
 target_link_libraries(ptpb_lib PUBLIC OpenMP::OpenMP_C embree PkgConfig::CJSON PkgConfig::ASSIMP
                       PkgConfig::PNG ${OPENEXRCORE_LIBRARY} m)
+if(HDF5_FOUND)
+  target_compile_definitions(ptpb_lib PRIVATE PTPB_HAVE_HDF5)
+  target_link_libraries(ptpb_lib PRIVATE PkgConfig::HDF5)
+endif()
 
 file(GLOB PTPB_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.c)
 add_executable(ptpb ${PTPB_APP_SOURCES})

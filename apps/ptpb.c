@@ -486,6 +486,10 @@ static void print_summary(const struct cli *c, const ptpb_film *film)
     int frames = count_frames(c->out_dir);
     if (frames > 0)
         printf(", %s/frames/ (%d frames)", c->out_dir, frames);
+    char capture[PATH_MAX];
+    snprintf(capture, sizeof capture, "%s/capture.hdf5", c->out_dir);
+    if (access(capture, F_OK) == 0)
+        printf(", %s", capture);
     printf(", %s/meta.json\n", c->out_dir);
     printf("render time %.2f s, %llu samples per pixel\n", ptpb_film_wall_seconds(film),
            (unsigned long long)ptpb_film_samples(film));

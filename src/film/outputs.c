@@ -34,8 +34,10 @@
 
 #include <cjson/cJSON.h>
 
+#include "camera/nlos.h"
 #include "core/status.h"
 #include "film/film.h"
+#include "film/capture_hdf5.h"
 #include "film/writers.h"
 #include "scene/scene.h"
 
@@ -443,6 +445,29 @@ static ptpb_status write_all_frames(const struct ptpb_film *f, const ptpb_output
     return write_frames(f, b, frames_dir, every, x->frames_scale);
 }
 
+/* The nlos camera's capture.hdf5 (film/capture_hdf5.h); scene_info: the scene in JSON
+ * flow style, which is YAML. */
+static ptpb_status write_capture(const struct ptpb_film *f, const struct ptpb_scene *s, const char *dir)
+{
+    cJSON *info = cJSON_CreateObject();
+    cJSON_AddStringToObject(info, "original_format", "HDF5_TAL");
+    cJSON_AddStringToObject(info, "generator", "ptpb " PTPB_VERSION);
+    cJSON_AddStringToObject(info, "scene_file", s->path);
+    cJSON_AddStringToObject(info, "integrator", s->integrator.type);
+    cJSON_AddStringToObject(info, "scan", s->camera.nlos->scan == NLOS_CONFOCAL ? "confocal" : "single");
+    cJSON_AddNumberToObject(info, "t_start_ns", f->t_min_ns);
+    cJSON_AddNumberToObject(info, "delta_t_ns", f->bin_ns);
+    if (s->root)
+        cJSON_AddItemToObject(info, "config", cJSON_Duplicate(s->root, 1));
+    char *text = cJSON_PrintUnformatted(info);
+    cJSON_Delete(info);
+    if (!text)
+        return error_set(PTPB_ERR_MEMORY, "%s/capture.hdf5: out of memory", dir);
+    ptpb_status st = capture_hdf5_write(f, s->camera.nlos, text, dir);
+    free(text);
+    return st;
+}
+
 static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_options *o, const char *dir)
 {
     if (!f || !dir)
@@ -479,6 +504,8 @@ ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene, c
     if (st == PTPB_OK)
         st = write_all_frames(film, opts, &b, dir, &x);
     buffers_free(&b);
+    if (st == PTPB_OK && scene && scene->camera.nlos)
+        st = write_capture(film, scene, dir);
     if (st == PTPB_OK)
         st = write_meta(film, scene, opts, &x, dir);
     return st;
