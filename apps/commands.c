@@ -14,6 +14,7 @@ int cmd_tool_help(const char *name)
         {"streak", cmd_streak_usage},
         {"view", cmd_view_usage},
         {"converge", cmd_converge_usage},
+        {"backproject", cmd_backproject_usage},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
         if (strcmp(name, table[i].name) == 0) {

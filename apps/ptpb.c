@@ -46,6 +46,7 @@ static const char usage_main[] =
     "  streak DIR --row Y                  the x-t streak image of one image row (PNG)\n"
     "  view DIR                            a self-contained HTML viewer (DIR/view.html)\n"
     "  converge SCENE.json --reference ... MSE against a reference per iteration, slopes\n"
+    "  backproject DIR --bounds ...        NLOS reconstruction of an nlos capture (.npy, PNG)\n"
     "  help [COMMAND]                      show this help, or a command's options\n"
     "\n"
     "options:\n"
@@ -653,6 +654,8 @@ int main(int argc, char **argv)
         return cmd_view(argc - 2, argv + 2);
     if (strcmp(cmd, "converge") == 0)
         return cmd_converge(argc - 2, argv + 2);
+    if (strcmp(cmd, "backproject") == 0)
+        return cmd_backproject(argc - 2, argv + 2);
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         fputs(usage_main, stdout);
         return 0;

@@ -145,6 +145,9 @@ ptpb_status ptpb_meta_json(const ptpb_film *film, const ptpb_scene *scene, const
 /* Read a float32 ('<f4', C order) .npy file, format 1.0 or 2.0. On success *data owns
  * the array (release with ptpb_free), *ndim and shape[0 .. *ndim) hold its shape. */
 ptpb_status ptpb_npy_read_f32(const char *path, float **data, int *ndim, size_t shape[8]);
+/* Write a float32 .npy (format 1.0, C order) of shape shape[0 .. ndim) under a temporary
+ * name, then rename it to path. */
+ptpb_status ptpb_npy_write_f32(const char *path, const float *data, int ndim, const size_t *shape);
 /* Read the R, G, B channels of an OpenEXR image (e.g. steady.exr) as float32. On success
  * *rgb owns w * h * 3 floats, row 0 at the top (release with ptpb_free). */
 ptpb_status ptpb_exr_read_rgb(const char *path, float **rgb, int *w, int *h);

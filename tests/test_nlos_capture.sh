@@ -114,4 +114,42 @@ PY
   done
 done
 
+# ptpb backproject: a 16 x 16 capture of the patch (centre (0.1, 0.05, 0.8)), confocal and
+# single; the centroid of the filtered volume above half its maximum within 5 cm of it
+for scan in confocal single; do
+  scene $scan false | sed -e 's/"resolution": \[6, 5\]/"resolution": [16, 16]/' -e 's/"t_max": 41, "bins": 80/"t_max": 21, "bins": 160/' >"$tmp/bp-$scan.json"
+  run render "$tmp/bp-$scan.json" -o "$tmp/bp-$scan" --no-progress --quiet --threads 2
+  [ "$rc" = 0 ] && ok || fail "render bp-$scan: $err"
+  run backproject "$tmp/bp-$scan" --bounds -0.6,-0.5,0.3,0.6,0.5,1.3 --voxel 0.02
+  [ "$rc" = 0 ] && ok || fail "backproject $scan: $err"
+  echo "backproject $scan: $out"
+  $py - "$tmp/bp-$scan" "$out" <<'PY' && ok || fail "backproject $scan: patch not found within 5 cm"
+import re, sys
+import numpy as np
+d, out = sys.argv[1], sys.argv[2]
+v = np.load(d + "/backprojection.npy")
+assert v.shape == (60, 50, 50) and v.dtype == np.float32, v.shape
+c = np.array([float(x) for x in re.search(r"centroid above half the maximum at \(([^)]*)\)", out).group(1).split(",")])
+# the same centroid from the .npy
+lo, vox = np.array([-0.6, -0.5, 0.3]), 0.02
+m = v > 0.5 * v.max()
+idx = np.argwhere(m)
+w = v[m]
+c2 = lo + ((idx + 0.5) * w[:, None]).sum(0) / w.sum() * vox
+assert np.allclose(c, c2, atol=1e-3), (c, c2)
+err = np.linalg.norm(c - [0.1, 0.05, 0.8])
+print("centroid", c, "error %.3f m" % err)
+assert err < 0.05
+PY
+  [ -s "$tmp/bp-$scan/backprojection_mip.png" ] && ok || fail "no MIP PNG"
+done
+expect_rc 2 backproject "$tmp/bp-confocal"
+contains "missing --bounds" "$err" "backproject without --bounds"
+expect_rc 2 backproject "$tmp/bp-confocal" --bounds 0,0,0,1,1
+contains "--bounds" "$err" "backproject with 5 numbers"
+expect_rc 2 backproject "$tmp/bp-confocal" --bounds 0,0,0,1,1,1 --voxel -1
+"$ptpb" render tests/scenes/tiny_plane.json -o "$tmp/plain" --quiet --no-progress >/dev/null 2>&1
+expect_rc 2 backproject "$tmp/plain" --bounds 0,0,0,1,1,1
+contains 'no "nlos" block' "$err" "backproject of a pinhole render"
+
 finish

@@ -357,6 +357,34 @@ static void meta_stats(cJSON *m, const struct ptpb_film *f)
     cJSON_AddNumberToObject(m, "in_window_fraction", f->in_window_fraction);
 }
 
+static cJSON *vec3_json(vec3 v)
+{
+    double d[3] = {v.x, v.y, v.z};
+    return cJSON_CreateDoubleArray(d, 3);
+}
+
+/* The nlos camera's geometry, for `ptpb backproject` (sensor points: the grid's cell
+ * centres, on the wall within NLOS_TOLERANCE_M). */
+static cJSON *meta_nlos(const struct ptpb_scene *s)
+{
+    const struct nlos_camera *n = s->camera.nlos;
+    cJSON *o = cJSON_CreateObject(), *g = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "scan", n->scan == NLOS_CONFOCAL ? "confocal" : "single");
+    cJSON_AddBoolToObject(o, "first_and_last_legs", n->legs);
+    cJSON_AddItemToObject(o, "sensor_origin", vec3_json(n->sensor_origin));
+    cJSON_AddItemToObject(o, "laser_origin", vec3_json(n->laser_origin));
+    if (n->scan == NLOS_SINGLE)
+        cJSON_AddItemToObject(o, "laser_spot", vec3_json(n->spot));
+    cJSON_AddNumberToObject(o, "front_eta", n->medium >= 0 ? s->media[n->medium].ior : 1.0);
+    cJSON_AddItemToObject(g, "center", vec3_json(n->center));
+    cJSON_AddItemToObject(g, "u", vec3_json(n->u));
+    cJSON_AddItemToObject(g, "v", vec3_json(n->v));
+    cJSON_AddItemToObject(g, "size", cJSON_CreateDoubleArray(n->size, 2));
+    cJSON_AddItemToObject(g, "resolution", cJSON_CreateIntArray(n->res, 2));
+    cJSON_AddItemToObject(o, "grid", g);
+    return o;
+}
+
 static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, const ptpb_output_options *o,
                          const struct exposure_info *x)
 {
@@ -374,6 +402,8 @@ static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, 
     cJSON_AddNumberToObject(m, "frames_every", o->frames_every);
     cJSON_AddNumberToObject(m, "frames_written", x->frames_written);
     cJSON_AddItemToObject(m, "exposure", meta_exposure(o, x));
+    if (s && s->camera.nlos)
+        cJSON_AddItemToObject(m, "nlos", meta_nlos(s));
     if (s && s->root)
         cJSON_AddItemToObject(m, "settings", cJSON_Duplicate(s->root, 1));
     return m;

@@ -13,6 +13,11 @@ ptpb_status ptpb_npy_read_f32(const char *path, float **data, int *ndim, size_t 
     return npy_read_f32(path, data, ndim, shape);
 }
 
+ptpb_status ptpb_npy_write_f32(const char *path, const float *data, int ndim, const size_t *shape)
+{
+    return npy_write_f32(path, data, ndim, shape);
+}
+
 ptpb_status ptpb_exr_read_rgb(const char *path, float **rgb, int *w, int *h)
 {
     return exr_read_rgb(path, rgb, w, h);
