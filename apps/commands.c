@@ -15,6 +15,7 @@ int cmd_tool_help(const char *name)
         {"view", cmd_view_usage},
         {"converge", cmd_converge_usage},
         {"backproject", cmd_backproject_usage},
+        {"sensor", cmd_sensor_usage},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
         if (strcmp(name, table[i].name) == 0) {

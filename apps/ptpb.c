@@ -47,6 +47,7 @@ static const char usage_main[] =
     "  view DIR                            a self-contained HTML viewer (DIR/view.html)\n"
     "  converge SCENE.json --reference ... MSE against a reference per iteration, slopes\n"
     "  backproject DIR --bounds ...        NLOS reconstruction of an nlos capture (.npy, PNG)\n"
+    "  sensor DIR [options]                a SPAD sensor model: photon counts (.npy, HDF5)\n"
     "  help [COMMAND]                      show this help, or a command's options\n"
     "\n"
     "options:\n"
@@ -656,6 +657,8 @@ int main(int argc, char **argv)
         return cmd_converge(argc - 2, argv + 2);
     if (strcmp(cmd, "backproject") == 0)
         return cmd_backproject(argc - 2, argv + 2);
+    if (strcmp(cmd, "sensor") == 0)
+        return cmd_sensor(argc - 2, argv + 2);
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         fputs(usage_main, stdout);
         return 0;

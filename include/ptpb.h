@@ -148,6 +148,14 @@ ptpb_status ptpb_npy_read_f32(const char *path, float **data, int *ndim, size_t 
 /* Write a float32 .npy (format 1.0, C order) of shape shape[0 .. ndim) under a temporary
  * name, then rename it to path. */
 ptpb_status ptpb_npy_write_f32(const char *path, const float *data, int ndim, const size_t *shape);
+/* 1 if this build writes HDF5 (the nlos camera's capture.hdf5). */
+int ptpb_have_hdf5(void);
+/* Copy the tal capture src (an nlos render's capture.hdf5) to dst, written atomically,
+ * with H replaced by h (float32, the shape of src's H: (T, Sx, Sy)) and scene_info given
+ * the extra key "sensor" = the JSON object text sensor_json. PTPB_ERR_ARGUMENT without
+ * HDF5 or when src's H has another size than h_count; PTPB_ERR_IO on I/O failures. */
+ptpb_status ptpb_capture_hdf5_replace_h(const char *src, const char *dst, const float *h, size_t h_count,
+                                        const char *sensor_json);
 /* Read the R, G, B channels of an OpenEXR image (e.g. steady.exr) as float32. On success
  * *rgb owns w * h * 3 floats, row 0 at the top (release with ptpb_free). */
 ptpb_status ptpb_exr_read_rgb(const char *path, float **rgb, int *w, int *h);

@@ -8,6 +8,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <cjson/cJSON.h>
+
 #include "camera/nlos.h"
 #include "core/status.h"
 #include "core/units.h"
@@ -156,9 +158,117 @@ ptpb_status capture_hdf5_write(const struct ptpb_film *f, const struct nlos_came
     return PTPB_OK;
 }
 
+/* scene_info of src with "sensor": sensor_json added (malloc'ed), or NULL. */
+static char *scene_info_with(hid_t src, const char *sensor_json)
+{
+    hid_t ds = H5Dopen2(src, "scene_info", H5P_DEFAULT);
+    if (ds < 0)
+        return NULL;
+    hid_t t = H5Dget_type(ds);
+    size_t n = t >= 0 ? H5Tget_size(t) : 0;
+    char *text = n > 0 ? calloc(n + 1, 1) : NULL;
+    hid_t mem = H5Tcopy(H5T_C_S1);
+    int ok = text && mem >= 0 && H5Tget_class(t) == H5T_STRING && !H5Tis_variable_str(t) && H5Tset_size(mem, n) >= 0 &&
+             H5Dread(ds, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, text) >= 0;
+    if (mem >= 0)
+        H5Tclose(mem);
+    if (t >= 0)
+        H5Tclose(t);
+    H5Dclose(ds);
+    cJSON *info = ok ? cJSON_Parse(text) : NULL, *sensor = cJSON_Parse(sensor_json);
+    free(text);
+    char *out = NULL;
+    if (cJSON_IsObject(info) && sensor) {
+        cJSON_AddItemToObject(info, "sensor", sensor);
+        sensor = NULL;
+        out = cJSON_PrintUnformatted(info);
+    }
+    cJSON_Delete(info);
+    cJSON_Delete(sensor);
+    return out;
+}
+
+/* The number of values of src's H, or 0. */
+static size_t h_size(hid_t src)
+{
+    hid_t ds = H5Dopen2(src, "H", H5P_DEFAULT);
+    if (ds < 0)
+        return 0;
+    hid_t sp = H5Dget_space(ds);
+    hssize_t n = sp >= 0 ? H5Sget_simple_extent_npoints(sp) : 0;
+    if (sp >= 0)
+        H5Sclose(sp);
+    H5Dclose(ds);
+    return n > 0 ? (size_t)n : 0;
+}
+
+/* Every root dataset of src but H and scene_info, then the new H and scene_info. */
+static int copy_capture(hid_t src, hid_t dst, const float *h, const char *info)
+{
+    static const char *const keep[] = {"H_format", "sensor_xyz", "sensor_grid_xyz", "sensor_grid_normals",
+                                       "sensor_grid_format", "laser_xyz", "laser_grid_xyz", "laser_grid_normals",
+                                       "laser_grid_format", "delta_t", "t_start",
+                                       "t_accounts_first_and_last_bounces"};
+    for (size_t i = 0; i < sizeof keep / sizeof keep[0]; i++)
+        if (H5Lexists(src, keep[i], H5P_DEFAULT) > 0 &&
+            H5Ocopy(src, keep[i], dst, keep[i], H5P_DEFAULT, H5P_DEFAULT) < 0)
+            return 0;
+    hid_t ds = H5Dopen2(src, "H", H5P_DEFAULT);
+    hid_t sp = ds >= 0 ? H5Dget_space(ds) : -1;
+    hsize_t dims[3];
+    int ok = sp >= 0 && H5Sget_simple_extent_ndims(sp) == 3 && H5Sget_simple_extent_dims(sp, dims, NULL) == 3;
+    if (sp >= 0)
+        H5Sclose(sp);
+    if (ds >= 0)
+        H5Dclose(ds);
+    return ok && put(dst, "H", H5T_NATIVE_FLOAT, 3, dims, h) && put_string(dst, "scene_info", info);
+}
+
+ptpb_status ptpb_capture_hdf5_replace_h(const char *src_path, const char *dst_path, const float *h, size_t h_count,
+                                        const char *sensor_json)
+{
+    char tmp[PATH_MAX + 16];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", dst_path) >= (int)sizeof tmp)
+        return error_set(PTPB_ERR_IO, "%s: path too long", dst_path);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t src = H5Fopen(src_path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (src < 0)
+        return error_set(PTPB_ERR_IO, "%s: cannot open it as HDF5", src_path);
+    size_t n = h_size(src);
+    char *info = n == h_count ? scene_info_with(src, sensor_json) : NULL;
+    if (!info) {
+        H5Fclose(src);
+        return n != h_count ? error_set(PTPB_ERR_ARGUMENT, "%s: H holds %zu values, not %zu", src_path, n, h_count)
+                            : error_set(PTPB_ERR_IO, "%s: no readable scene_info (not a ptpb capture?)", src_path);
+    }
+    int fd = mkstemp(tmp);
+    hid_t dst = -1;
+    if (fd >= 0) {
+        close(fd);
+        dst = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    }
+    int ok = dst >= 0 && copy_capture(src, dst, h, info);
+    if (dst >= 0)
+        ok = H5Fclose(dst) >= 0 && ok;
+    H5Fclose(src);
+    free(info);
+    if (!ok || rename(tmp, dst_path) != 0) {
+        if (fd >= 0)
+            remove(tmp);
+        return error_set(PTPB_ERR_IO, "%s: cannot write the HDF5 capture", dst_path);
+    }
+    return PTPB_OK;
+}
+
 #else
 
 int capture_hdf5_available(void) { return 0; }
+
+ptpb_status ptpb_capture_hdf5_replace_h(const char *src_path, const char *dst_path, const float *h, size_t h_count,
+                                        const char *sensor_json)
+{
+    return error_set(PTPB_ERR_ARGUMENT, "%s: ptpb was built without HDF5 (install libhdf5-dev and rebuild)", dst_path);
+}
 
 ptpb_status capture_hdf5_write(const struct ptpb_film *f, const struct nlos_camera *n, const char *scene_info,
                                const char *dir)
@@ -168,3 +278,5 @@ ptpb_status capture_hdf5_write(const struct ptpb_film *f, const struct nlos_came
 }
 
 #endif
+
+int ptpb_have_hdf5(void) { return capture_hdf5_available(); }
