@@ -32,14 +32,14 @@
 
 static const double origin[3] = {0, 1.5, 2.0}, spot[3] = {-0.2, 0.1, 0};
 
-static char *scene_json(const char *scan, const char *integrator, int spp, int legs)
+static char *scene_json_fog(const char *scan, const char *integrator, int spp, int legs, int fog)
 {
     char *buf = malloc(4096);
     char laser[96] = "";
     if (strcmp(scan, "single") == 0)
         snprintf(laser, sizeof laser, "\"laser_point\": [%g, %g, %g],", spot[0], spot[1], spot[2]);
     snprintf(buf, 4096,
-             "{\"bsdfs\": [{\"name\": \"wall\", \"type\": \"lambert\", \"albedo\": %g},"
+             "{%s \"bsdfs\": [{\"name\": \"wall\", \"type\": \"lambert\", \"albedo\": %g},"
              " {\"name\": \"patch\", \"type\": \"lambert\", \"albedo\": %g}],"
              " \"primitives\": [{\"name\": \"wall\", \"type\": \"quad\", \"bsdf\": \"wall\","
              "   \"transform\": {\"scale\": [3, 1, 3], \"rotation\": [90, 0, 0]}},"
@@ -49,12 +49,19 @@ static char *scene_json(const char *scan, const char *integrator, int spp, int l
              "  \"grid\": {\"center\": [0, 0, 0], \"u\": [1, 0, 0], \"v\": [0, 1, 0], \"size\": [1, 1],"
              "   \"resolution\": [%d, %d]}, %s"
              "  \"laser_origin\": [%g, %g, %g], \"sensor_origin\": [%g, %g, %g],"
-             "  \"first_and_last_legs\": %s, \"laser_power\": 2},"
+             "  \"first_and_last_legs\": %s, \"laser_power\": 2 %s},"
              " \"integrator\": %s,"
              " \"renderer\": {\"spp\": %d}, \"transient\": {\"t_min\": 0, \"t_max\": %g, \"bins\": %d}}",
+             fog ? "\"media\": [{\"name\": \"fog\", \"type\": \"homogeneous\", \"sigma_s\": 0.4, \"sigma_a\": 0.1}]," : "",
              RHO_W, RHO_P, SIDE, SIDE, PX, PZ, scan, RES, RES, laser, origin[0], origin[1], origin[2], origin[0],
-             origin[1], origin[2], legs ? "true" : "false", integrator, spp, T_MAX, BINS);
+             origin[1], origin[2], legs ? "true" : "false", fog ? ", \"medium\": \"fog\"" : "", integrator, spp, T_MAX,
+             BINS);
     return buf;
+}
+
+static char *scene_json(const char *scan, const char *integrator, int spp, int legs)
+{
+    return scene_json_fog(scan, integrator, spp, legs, 0);
 }
 
 static double dist3(const double *a, const double *b)
@@ -192,20 +199,24 @@ static void legs(void)
     free(a), free(b);
 }
 
-/* The photon method (surface photons on the wall, from photons emitted at the spot)
- * against the path tracer on the same single capture. */
-static void photons(int quick)
+/* The photon method (surface photons on the wall, from photons emitted at the spot,
+ * after the patch or the fog) against the path tracer on the same single capture, in
+ * vacuum and in fog (the wall's front filled with it). */
+static void photons(int quick, int fog)
 {
-    char *a = scene_json("single", pt, quick ? 2048 : 8192, 0);
-    char *b = scene_json("single",
-                         "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 2, \"iterations\": 16,"
-                         " \"photons_per_iteration\": 100000, \"time_bandwidth\": 0, \"surface_radius\": 0.04}",
-                         1, 0);
+    char *a = scene_json_fog("single", fog ? "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}" : pt,
+                             quick ? 2048 : 8192, 0, fog);
+    char method[256];
+    snprintf(method, sizeof method,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": %d, \"iterations\": %d,"
+             " \"photons_per_iteration\": 100000, \"time_bandwidth\": 0, \"surface_radius\": 0.04}",
+             fog ? 3 : 2, quick ? 4 : 16);
+    char *b = scene_json_fog("single", method, 1, 0, fog);
     ptpb_scene *sa = phys_load(a, NULL, 0), *sb = phys_load(b, NULL, 0);
     struct phys_stats ra, rb;
     phys_render_stats(sa, 4, 100, &ra);
     phys_render_stats(sb, 4, 200, &rb);
-    phys_compare_runs("photon beams vs path tracer", &rb, &ra, 0.03);
+    phys_compare_runs(fog ? "photon beams vs path tracer, fog" : "photon beams vs path tracer", &rb, &ra, 0.03);
     phys_stats_free(&ra), phys_stats_free(&rb);
     ptpb_scene_destroy(sa), ptpb_scene_destroy(sb);
     free(a), free(b);
@@ -216,6 +227,7 @@ int main(void)
     int quick = check_quick();
     closed_form(quick);
     legs();
-    photons(quick);
+    photons(quick, 0);
+    photons(quick, 1);
     return check_summary("test_nlos");
 }

@@ -12,6 +12,9 @@ for scene in scenes/*.json; do
   if "$ptpb" info "$scene" > "$tmp/$name.info" 2> "$tmp/$name.err"; then ok; else bad "$name: ptpb info failed: $(cat "$tmp/$name.err")"; fi
   if [ -s "$tmp/$name.err" ]; then bad "$name: ptpb info printed: $(cat "$tmp/$name.err")"; else ok; fi
   tiny=(--set 'camera.resolution=[16,16]' --set renderer.spp=1)
+  if grep -q '^camera: nlos' "$tmp/$name.info"; then
+    tiny=(--set 'camera.grid.resolution=[4,4]' --set renderer.spp=1)
+  fi
   if grep -q '^integrator: progressive_photon_beams' "$tmp/$name.info"; then
     tiny+=(--set integrator.iterations=1 --set integrator.photons_per_iteration=1000)
   fi
