@@ -53,6 +53,8 @@ render mirrors          "$TMP/mirrors"          --set 'camera.resolution=[160,12
 render pumpkin          "$TMP/pumpkin"          --set 'camera.resolution=[160,120]' --set integrator.iterations=6 --exposure 2
 render soccer           "$TMP/soccer"           --set 'camera.resolution=[240,180]' --set integrator.iterations=16 --set integrator.photons_per_iteration=50000
 render juice            "$TMP/juice"            --set 'camera.resolution=[160,120]' --set integrator.iterations=8 --set integrator.photons_per_iteration=400000
+render nlos_fog         "$TMP/nlos_fog"
+render nlos_fog         "$TMP/nlos_clear"       --set 'media[0].density=0'
 
 # ---- conversions into docs/gallery ----
 # still NAME B1 B2 B3 B4: steady image and a strip of four frames (bin numbers)
@@ -86,6 +88,23 @@ movie juice            240 12 50
     --labels warped,unwarped --fps 12 -o "$TMP/cornell_spheres_sbs.mp4" >/dev/null
 anim "$TMP/cornell_spheres_sbs.mp4" "$OUTD/cornell_spheres_warped_unwarped.webp" 320 12 35
 "$PTPB" streak "$TMP/cornell_spheres" --row $STREAK_ROW -o "$OUTD/cornell_spheres_streak.png" >/dev/null
+
+# nlos_fog (docs/nlos.md): per capture, the streak image of sensor row 16 (x across, time
+# down) and ptpb backproject's maximum-intensity projection; without and with fog
+nlos() {
+    "$PTPB" streak "$TMP/$1" --row 16 -o "$TMP/$1_streak.png" >/dev/null
+    t0=$(date +%s.%N)
+    "$PTPB" backproject "$TMP/$1" --bounds -0.6,-0.6,0.3,0.6,0.6,1.3 --voxel 0.02 >"$TMP/$1_bp.txt"
+    t1=$(date +%s.%N)
+    printf 'backproject %-23s %6.1f s   (%s)\n' "$1" "$(echo "$t1 - $t0" | bc)" "$(tail -1 "$TMP/$1_bp.txt")"
+    ffmpeg -v error -y -i "$TMP/$1/backprojection_mip.png" -vf scale=240:240:flags=neighbor "$TMP/$1_mip.png"
+}
+nlos nlos_clear
+nlos nlos_fog
+ffmpeg -v error -y -i "$TMP/nlos_clear_streak.png" -i "$TMP/nlos_fog_streak.png" -filter_complex hstack \
+    -frames:v 1 "$OUTD/nlos_captures.png"
+ffmpeg -v error -y -i "$TMP/nlos_clear_mip.png" -i "$TMP/nlos_fog_mip.png" -filter_complex hstack \
+    -frames:v 1 "$OUTD/nlos_reconstructions.png"
 
 ls -l "$OUTD"
 du -sh "$OUTD"
