@@ -28,6 +28,7 @@ expect_bad nlos_bad_resolution.json "camera.grid.resolution" "[4, 0.5]"
 expect_bad nlos_bad_scan.json "camera.scan" '"raster"'
 expect_bad nlos_other_light.json "only light" "primitives[2]"
 expect_bad nlos_mirror_wall.json "camera.grid" "not lambert"
+expect_bad nlos_no_transient.json "transient: missing" "time-resolved"
 
 # scene SCAN LEGS: a wall z = 0 and a hidden patch at z = 0.8 (vacuum)
 scene() {

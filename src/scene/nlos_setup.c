@@ -201,6 +201,9 @@ ptpb_status nlos_setup(struct ptpb_scene *s)
 {
     struct nlos_camera *n = s->camera.nlos;
     double eta = region_medium_eta(s, n->medium);
+    if (!s->transient.enabled)
+        return error_set(PTPB_ERR_SCENE, "%s: transient: missing; an nlos camera's capture is time-resolved (give "
+                         "\"transient\": {\"t_min\": ..., \"t_max\": ..., \"bins\": ...})", s->path);
     TRY(alloc_points(n, s->path));
     char what[64];
     for (int j = 0; j < n->res[1]; j++)
