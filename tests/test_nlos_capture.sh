@@ -115,6 +115,11 @@ PY
   done
 done
 
+# same seed, same capture whatever the thread count (confocal: a light per pixel)
+run render "$tmp/confocal-false.json" -o "$tmp/threads1" --no-progress --quiet --threads 1
+cmp -s "$tmp/threads1/transient.npy" "$tmp/confocal-false/transient.npy" && ok ||
+  fail "confocal capture differs between --threads 1 and 2"
+
 # ptpb backproject: a 16 x 16 capture of the patch (centre (0.1, 0.05, 0.8)), confocal and
 # single; the centroid of the filtered volume above half its maximum within 5 cm of it
 for scan in confocal single; do
