@@ -63,6 +63,10 @@ for scan in confocal single; do
       continue
     fi
     [ -z "$(find "$d" -name '*.tmp*')" ] && ok || fail "temporary files left in $d"
+    # readable like the other outputs (mkstemp's 0600 would not be), under the usual umask 022
+    if [ "$(stat -c %a "$d/meta.json")" = 644 ]; then
+      [ "$(stat -c %a "$d/capture.hdf5")" = 644 ] && ok || fail "capture.hdf5 has mode $(stat -c %a "$d/capture.hdf5")"
+    fi
     contains "capture.hdf5" "$out" "the render's summary"
     $py - "$d" "$scan" "$legs" <<'PY' && ok || fail "capture.hdf5 checks ($scan, legs $legs)"
 import json, sys

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -144,6 +145,7 @@ ptpb_status capture_hdf5_write(const struct ptpb_film *f, const struct nlos_came
         arrays_free(&a);
         return error_set(PTPB_ERR_IO, "%s: cannot create a temporary file in %s", path, dir);
     }
+    fchmod(fd, 0644); /* mkstemp's 0600 would make capture.hdf5 private, unlike the other outputs */
     close(fd);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* errors come back as statuses, not printed */
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -244,6 +246,7 @@ ptpb_status ptpb_capture_hdf5_replace_h(const char *src_path, const char *dst_pa
     int fd = mkstemp(tmp);
     hid_t dst = -1;
     if (fd >= 0) {
+        fchmod(fd, 0644);
         close(fd);
         dst = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     }
