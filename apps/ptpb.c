@@ -48,6 +48,8 @@ static const char usage_main[] =
     "  streak DIR --row Y                  the x-t streak image of one image row (PNG)\n"
     "  view DIR                            a self-contained HTML viewer (DIR/view.html)\n"
     "  converge SCENE.json --reference ... MSE against a reference per iteration, slopes\n"
+    "  backproject DIR --bounds ...        NLOS reconstruction of an nlos capture (.npy, PNG)\n"
+    "  sensor DIR [options]                a SPAD sensor model: photon counts (.npy, HDF5)\n"
     "  help [COMMAND]                      show this help, or a command's options\n"
     "\n"
     "options:\n"
@@ -543,6 +545,10 @@ static void print_summary(const struct cli *c, const ptpb_film *film)
     int frames = count_frames(c->out_dir);
     if (frames > 0)
         printf(", %s/frames/ (%d frames)", c->out_dir, frames);
+    char capture[PATH_MAX];
+    snprintf(capture, sizeof capture, "%s/capture.hdf5", c->out_dir);
+    if (access(capture, F_OK) == 0)
+        printf(", %s", capture);
     printf(", %s/meta.json\n", c->out_dir);
     printf("render time %.2f s, %llu samples per pixel\n", ptpb_film_wall_seconds(film),
            (unsigned long long)ptpb_film_samples(film));
@@ -718,6 +724,10 @@ int main(int argc, char **argv)
         return cmd_view(argc - 2, argv + 2);
     if (strcmp(cmd, "converge") == 0)
         return cmd_converge(argc - 2, argv + 2);
+    if (strcmp(cmd, "backproject") == 0)
+        return cmd_backproject(argc - 2, argv + 2);
+    if (strcmp(cmd, "sensor") == 0)
+        return cmd_sensor(argc - 2, argv + 2);
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         fputs(usage_main, stdout);
         return 0;

@@ -37,8 +37,10 @@
 
 #include <cjson/cJSON.h>
 
+#include "camera/nlos.h"
 #include "core/status.h"
 #include "film/film.h"
+#include "film/capture_hdf5.h"
 #include "film/output_dir.h"
 #include "film/writers.h"
 #include "scene/scene.h"
@@ -342,6 +344,34 @@ static void meta_sanitize(cJSON *o)
     }
 }
 
+static cJSON *vec3_json(vec3 v)
+{
+    double d[3] = {v.x, v.y, v.z};
+    return cJSON_CreateDoubleArray(d, 3);
+}
+
+/* The nlos camera's geometry, for `ptpb backproject` (sensor points: the grid's cell
+ * centres, on the wall within NLOS_TOLERANCE_M). */
+static cJSON *meta_nlos(const struct ptpb_scene *s)
+{
+    const struct nlos_camera *n = s->camera.nlos;
+    cJSON *o = cJSON_CreateObject(), *g = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "scan", n->scan == NLOS_CONFOCAL ? "confocal" : "single");
+    cJSON_AddBoolToObject(o, "first_and_last_legs", n->legs);
+    cJSON_AddItemToObject(o, "sensor_origin", vec3_json(n->sensor_origin));
+    cJSON_AddItemToObject(o, "laser_origin", vec3_json(n->laser_origin));
+    if (n->scan == NLOS_SINGLE)
+        cJSON_AddItemToObject(o, "laser_spot", vec3_json(n->spot));
+    cJSON_AddNumberToObject(o, "front_eta", n->medium >= 0 ? s->media[n->medium].ior : 1.0);
+    cJSON_AddItemToObject(g, "center", vec3_json(n->center));
+    cJSON_AddItemToObject(g, "u", vec3_json(n->u));
+    cJSON_AddItemToObject(g, "v", vec3_json(n->v));
+    cJSON_AddItemToObject(g, "size", cJSON_CreateDoubleArray(n->size, 2));
+    cJSON_AddItemToObject(g, "resolution", cJSON_CreateIntArray(n->res, 2));
+    cJSON_AddItemToObject(o, "grid", g);
+    return o;
+}
+
 static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, const ptpb_output_options *o,
                          const struct exposure_info *x)
 {
@@ -359,6 +389,8 @@ static cJSON *meta_build(const struct ptpb_film *f, const struct ptpb_scene *s, 
     cJSON_AddNumberToObject(m, "frames_every", o->frames_every);
     cJSON_AddNumberToObject(m, "frames_written", x->frames_written);
     cJSON_AddItemToObject(m, "exposure", meta_exposure(o, x));
+    if (s && s->camera.nlos)
+        cJSON_AddItemToObject(m, "nlos", meta_nlos(s));
     if (s && s->root)
         cJSON_AddItemToObject(m, "settings", cJSON_Duplicate(s->root, 1));
     meta_sanitize(m);
@@ -431,6 +463,29 @@ static ptpb_status write_all_frames(const struct ptpb_film *f, const ptpb_output
     return write_frames(f, b, frames_dir, every, x->frames_scale);
 }
 
+/* The nlos camera's capture.hdf5 (film/capture_hdf5.h); scene_info: the scene in JSON
+ * flow style, which is YAML. */
+static ptpb_status write_capture(const struct ptpb_film *f, const struct ptpb_scene *s, const char *dir)
+{
+    cJSON *info = cJSON_CreateObject();
+    cJSON_AddStringToObject(info, "original_format", "HDF5_TAL");
+    cJSON_AddStringToObject(info, "generator", "ptpb " PTPB_VERSION);
+    cJSON_AddStringToObject(info, "scene_file", s->path);
+    cJSON_AddStringToObject(info, "integrator", s->integrator.type);
+    cJSON_AddStringToObject(info, "scan", s->camera.nlos->scan == NLOS_CONFOCAL ? "confocal" : "single");
+    cJSON_AddNumberToObject(info, "t_start_ns", f->t_min_ns);
+    cJSON_AddNumberToObject(info, "delta_t_ns", f->bin_ns);
+    if (s->root)
+        cJSON_AddItemToObject(info, "config", cJSON_Duplicate(s->root, 1));
+    char *text = cJSON_PrintUnformatted(info);
+    cJSON_Delete(info);
+    if (!text)
+        return error_set(PTPB_ERR_MEMORY, "%s/capture.hdf5: out of memory", dir);
+    ptpb_status st = capture_hdf5_write(f, s->camera.nlos, text, dir);
+    free(text);
+    return st;
+}
+
 static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_options *o, const char *dir)
 {
     if (!f || !dir)
@@ -473,6 +528,8 @@ ptpb_status ptpb_output_dir_write(ptpb_output_dir *d, const ptpb_film *film, con
     if (st == PTPB_OK)
         st = write_all_frames(film, opts, &b, dir, &x);
     buffers_free(&b);
+    if (st == PTPB_OK && scene && scene->camera.nlos)
+        st = write_capture(film, scene, dir);
     if (st == PTPB_OK)
         st = output_dir_sync(d);
     if (st == PTPB_OK)
