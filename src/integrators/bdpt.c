@@ -54,6 +54,7 @@
 #include <string.h>
 
 #include "camera/camera.h"
+#include "camera/nlos.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "core/status.h"
@@ -140,6 +141,8 @@ static double emit_pdf_dir(const struct light *l, vec3 n, vec3 w)
                                                                    : 0.0;
     case LIGHT_AREA:
         return fmax(0.0, v3_dot(n, w)) * PTPB_INV_PI;
+    case LIGHT_LASER: /* the wall's Lambertian re-emission around its normal */
+        return fmax(0.0, v3_dot(l->axis, w)) * PTPB_INV_PI;
     }
     return 0.0;
 }
@@ -592,6 +595,15 @@ static int emit(struct sample *x, struct walker *wk)
         e = rgb_scale(l->intensity, light_spot_falloff(l, wk->d));
         break;
     }
+    case LIGHT_LASER: {
+        frame f = frame_from_normal(l->axis);
+        y->p = l->position;
+        y->n = l->axis;
+        wk->d = v3_normalize(frame_to_world(&f, sample_cosine_hemisphere(u1, u2)));
+        pdf_dir = emit_pdf_dir(l, y->n, wk->d);
+        e = rgb_scale(l->intensity, fmax(0.0, v3_dot(l->axis, wk->d)));
+        break;
+    }
     case LIGHT_AREA: {
         vec3 p, n;
         shape_sample_point(&s->shapes[l->shape], u3, u4, u5, &p, &n, &pdf_pos);
@@ -612,7 +624,7 @@ static int emit(struct sample *x, struct walker *wk)
     y->thr = rgb_gray(1.0 / (pmf * pdf_pos));
     x->le = rgb_scale(e, 1.0 / (pmf * pdf_pos * pdf_dir));
     x->light = li;
-    wk->o = l->type == LIGHT_AREA ? offset_origin(y->p, y->n, wk->d) : y->p;
+    wk->o = l->type == LIGHT_AREA || l->type == LIGHT_LASER ? offset_origin(y->p, y->n, wk->d) : y->p;
     wk->reg = y->reg;
     wk->pdf_dir = pdf_dir;
     wk->camera = 0;
@@ -716,6 +728,9 @@ static void release(struct bdpt *b, int threads)
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     int threads = ctx->threads > 0 ? ctx->threads : 1;
+    if (s->camera.nlos)
+        return error_set(PTPB_ERR_SCENE, "%s: camera: transient_bdpt does not support the nlos camera yet; use "
+                         "transient_path_tracer or a photon method", s->path);
     /* The MIS densities use the segments' transmittance, which grids only estimate
      * (ratio tracking): weights from random estimates would not sum to 1. */
     for (int i = 0; i < s->n_media; i++)
