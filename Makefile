@@ -36,20 +36,24 @@ test-sanitize: deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
 	cmake --build build-sanitize -j $(JOBS)
 	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
-	@if tools/fuzz.sh --check; then $(MAKE) --no-print-directory fuzz-build && tools/fuzz.sh $(FUZZ_SECONDS); \
+	@if tools/fuzz.sh --check; then $(FUZZ_CONFIGURE) && $(FUZZ_COMPILE) && tools/fuzz.sh $(FUZZ_SECONDS); \
 	else echo "make test-sanitize: no clang with libFuzzer; the fuzz run is skipped (make fuzz installs it)"; fi
 
 # libFuzzer targets (tests/fuzz, docs/hardening.md): clang, in build-fuzz/; run them
 # with tools/fuzz.sh [SECONDS]. test-sanitize runs each FUZZ_SECONDS when clang is there.
 FUZZ_SECONDS ?= 60
+FUZZ_CONFIGURE = cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DPTPB_FUZZ=ON -DPTPB_WERROR=OFF
+FUZZ_COMPILE = cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_mesh fuzz_render_dir
 fuzz: deps
 	@tools/deps.sh clang libomp-dev
-	@$(MAKE) --no-print-directory fuzz-build
+	$(FUZZ_CONFIGURE)
+	$(FUZZ_COMPILE)
 	@echo "Built build-fuzz/fuzz_{scene,mesh,render_dir}; run them: tools/fuzz.sh [SECONDS] (default 60 each)"
 
 fuzz-build:
-	cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_FUZZ=ON -DPTPB_WERROR=OFF
-	cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_mesh fuzz_render_dir
+	$(FUZZ_CONFIGURE)
+	$(FUZZ_COMPILE)
 
 # The Python module (python/, docs/python.md): build/python/ptpb*.so, for the python3 that
 # has numpy (CMake picks it; see python/CMakeLists.txt). Use: PYTHONPATH=build/python.
