@@ -19,7 +19,7 @@
  * n, or -n .. -1 counting back). "mtllib" lines become comments so that assimp opens no
  * other file; a backslash line continuation (assimp joins such lines) is refused.
  *
- * Sizes are checked for overflow (size_mul, size_add below: a minimal local helper). */
+ * Sizes are checked for overflow (core/checked.h). */
 #include "geometry/mesh_file.h"
 
 #include <errno.h>
@@ -32,6 +32,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "core/checked.h"
 #include "core/status.h"
 
 #define MAX_ELEMENTS 16
@@ -40,8 +41,6 @@
 #define TOKEN_CHARS 32
 
 /* a * b and a + b without wrapping; 0 when the result does not fit. */
-static int size_mul(uint64_t a, uint64_t b, uint64_t *out) { return !__builtin_mul_overflow(a, b, out); }
-static int size_add(uint64_t a, uint64_t b, uint64_t *out) { return !__builtin_add_overflow(a, b, out); }
 
 /* ---------------------------------------------------------------------------------- */
 /* Reading */
@@ -176,7 +175,7 @@ static int parse_u64(const char *s, uint64_t *out)
     if (!*s)
         return 0;
     for (; *s; s++)
-        if (*s < '0' || *s > '9' || !size_mul(v, 10, &v) || !size_add(v, (uint64_t)(*s - '0'), &v))
+        if (*s < '0' || *s > '9' || !size_mul_ok(v, 10, &v) || !size_add_ok(v, (uint64_t)(*s - '0'), &v))
             return 0;
     *out = v;
     return 1;
@@ -447,7 +446,7 @@ static ptpb_status binary_prop(struct ply_walk *w, const struct ply_prop *p)
     if (v < 0)
         return walk_error(w, "a negative list count");
     uint64_t bytes;
-    if (!size_mul((uint64_t)v, ply_type_size(p->type), &bytes) || bytes > w->c.size - w->c.pos)
+    if (!size_mul_ok((uint64_t)v, ply_type_size(p->type), &bytes) || bytes > w->c.size - w->c.pos)
         return walk_error(w, "a list runs past the end of the data (file cut short?)");
     if (p->role == ROLE_INDEX && v < 3)
         return walk_error(w, "a face with fewer than 3 vertices");
@@ -550,7 +549,7 @@ static ptpb_status ply_check_counts(const struct ply_walk *w)
     uint64_t need = 0, have = w->c.size - w->c.pos, n;
     for (int i = 0; i < w->h->n_elements; i++) {
         const struct ply_element *e = &w->h->el[i];
-        if (!size_mul(e->count, min_entry_bytes(e, w->h->format), &n) || !size_add(need, n, &need) ||
+        if (!size_mul_ok(e->count, min_entry_bytes(e, w->h->format), &n) || !size_add_ok(need, n, &need) ||
             need > have + (w->h->format == PLY_ASCII)) /* ASCII: the last line may lack its "\n" */
             return error_set(PTPB_ERR_SCENE, "%s: cannot load mesh: the PLY header declares more entries than the "
                                              "file's %llu bytes of data can hold (file cut short?)", w->what,
