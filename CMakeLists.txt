@@ -47,6 +47,19 @@ target_link_libraries(ptpb_lib PUBLIC OpenMP::OpenMP_C embree PkgConfig::CJSON P
 file(GLOB PTPB_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.c)
 add_executable(ptpb ${PTPB_APP_SOURCES})
 target_link_libraries(ptpb PRIVATE ptpb_lib PkgConfig::CJSON m)
+# MPI (OpenMPI: libopenmpi-dev, openmpi-bin) is optional: only the CLI's ranks
+# (apps/parallel.c) use it; without it `ptpb render` is one process as always.
+find_package(MPI COMPONENTS C QUIET)
+option(PTPB_MPI "Build ptpb render with MPI (mpirun -np N) when MPI is found" ${MPI_C_FOUND})
+if(PTPB_MPI AND MPI_C_FOUND)
+  target_link_libraries(ptpb PRIVATE MPI::MPI_C)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/apps/parallel.c PROPERTIES COMPILE_DEFINITIONS PTPB_HAVE_MPI)
+  set(PTPB_HAVE_MPI 1)
+  message(STATUS "ptpb: MPI ${MPI_C_VERSION}: mpirun -np N build/ptpb render ...")
+else()
+  set(PTPB_HAVE_MPI 0)
+  message(STATUS "ptpb: without MPI (PTPB_MPI off or MPI not found): tests/test_mpi.sh skips")
+endif()
 
 enable_testing()
 file(GLOB PTPB_C_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
@@ -62,7 +75,7 @@ file(GLOB PTPB_SH_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.sh)
 foreach(src ${PTPB_SH_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} $<TARGET_FILE:ptpb> WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES TIMEOUT 900)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 900 ENVIRONMENT "PTPB_HAVE_MPI=${PTPB_HAVE_MPI}")
 endforeach()
 
 file(GLOB PTPB_BENCH CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/bench_*.c)

@@ -21,11 +21,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "ptpb.h"
 
 #include "commands.h"
+#include "parallel.h"
 
 #define EXIT_USAGE 2
 #define EXIT_INTERRUPTED 130
@@ -85,13 +87,24 @@ static const char usage_render[] =
     "                        0 = no frames)\n"
     "  --memory-limit GIB    refuse a film larger than GIB GiB (gibibytes, 2^30 bytes),\n"
     "                        GIB > 0 (default: half of the physical memory)\n"
+    "  --checkpoint-every S  also write DIR/checkpoint every S seconds (S > 0; it is always\n"
+    "                        written at the end)\n"
+    "  --no-checkpoint       do not write DIR/checkpoint\n"
+    "  --resume              continue the render in DIR/checkpoint (same scene, film, method\n"
+    "                        and seed; integrator.iterations or renderer.spp may be raised)\n"
+    "                        up to the scene's iterations or spp\n"
     "  --no-progress         no progress bar (it is shown only when stderr is a terminal)\n"
     "  -q, --quiet           print nothing but errors and warnings\n"
     "  -h, --help            show this help\n"
     "\n"
     "Ctrl-C stops after the current pass and writes what was rendered (meta.json marks it\n"
     "\"interrupted\"); a second Ctrl-C quits at once (exit 130).\n"
-    "Exit status: 0 done, 1 render or output failure, 2 bad option or scene.\n";
+    "Exit status: 0 done, 1 render or output failure, 2 bad option or scene.\n"
+    "\n"
+    "MPI: 'mpirun -np N ptpb render ...' (a build with MPI) shares the iterations (the path\n"
+    "tracer: the samples) between N ranks and reduces the film; rank 0 writes DIR and shows\n"
+    "the progress. As root add --allow-run-as-root; more ranks than cores: --oversubscribe.\n"
+    "Ctrl-C: give mpirun time to let the ranks write (--mca odls_base_sigkill_timeout 30).\n";
 
 static const char usage_info[] =
     "usage: ptpb info SCENE.json [options]\n"
@@ -116,6 +129,8 @@ static int usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)
 /* One line "ptpb: CMD: message", then where to find the usage; returns exit code 2. */
 static int usage_error(const char *fmt, ...)
 {
+    if (par_rank() > 0) /* every rank sees the same arguments: rank 0 says it */
+        return EXIT_USAGE;
     fprintf(stderr, "ptpb: ");
     if (command)
         fprintf(stderr, "%s: ", command);
@@ -137,6 +152,8 @@ static void library_error(const char *file)
     const char *msg = ptpb_error_message();
     if (!*msg)
         msg = "unknown error";
+    if (par_rank() > 0)
+        fprintf(stderr, "ptpb: rank %d: ", par_rank());
     if (file && !strstr(msg, file))
         fprintf(stderr, "ptpb: %s: %s\n", file, msg);
     else
@@ -201,6 +218,8 @@ struct cli {
     int auto_exposure;
     int frames_every;
     double memory_gib;
+    double checkpoint_every; /* seconds; 0 = only at the end */
+    int no_checkpoint, resume;
     int no_progress, quiet, help;
 };
 
@@ -271,6 +290,13 @@ static int take_memory(struct cli *c, const char *v)
     return 0;
 }
 
+static int take_seconds(struct cli *c, const char *v)
+{
+    if (!parse_double(v, &c->checkpoint_every) || c->checkpoint_every <= 0.0)
+        return usage_error("%s: expected a positive number of seconds, got '%s'", "--checkpoint-every", v);
+    return 0;
+}
+
 static int take_output(struct cli *c, const char *v)
 {
     if (!*v)
@@ -293,9 +319,9 @@ static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
 {
     const char *arg = sc->argv[sc->i], *v;
     static const char *const names[] = {"--output", "--set", "--threads", "--seed", "--exposure",
-                                        "--frames-every", "--memory-limit"};
+                                        "--frames-every", "--memory-limit", "--checkpoint-every"};
     int k = -1;
-    for (int j = 0; j < 7 && k < 0; j++)
+    for (int j = 0; j < 8 && k < 0; j++)
         if (is_option(arg, names[j], j == 0 ? "-o" : NULL))
             k = j;
     *handled = k >= 0;
@@ -310,7 +336,8 @@ static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
     case 3: return take_seed(c, v);
     case 4: return take_exposure(c, v);
     case 5: return take_int("--frames-every", v, 0, &c->frames_every);
-    default: return take_memory(c, v);
+    case 6: return take_memory(c, v);
+    default: return take_seconds(c, v);
     }
 }
 
@@ -321,6 +348,10 @@ static int render_flag_option(const char *arg, struct cli *c, int *handled)
         return flag(arg, &c->help, 1);
     if (is_option(arg, "--no-auto-exposure", NULL))
         return flag(arg, &c->auto_exposure, 0);
+    if (is_option(arg, "--resume", NULL))
+        return flag(arg, &c->resume, 1);
+    if (is_option(arg, "--no-checkpoint", NULL))
+        return flag(arg, &c->no_checkpoint, 1);
     if (is_option(arg, "--no-progress", NULL))
         return flag(arg, &c->no_progress, 1);
     if (is_option(arg, "--quiet", "-q"))
@@ -388,6 +419,8 @@ static int parse_args(int argc, char **argv, int first, struct cli *c, int rende
         return usage_error("missing SCENE.json");
     if (render && !c->out_dir)
         return usage_error("missing output directory: give -o DIR");
+    if (c->no_checkpoint && c->checkpoint_every > 0)
+        return usage_error("--no-checkpoint: cannot be combined with --checkpoint-every");
     return 0;
 }
 
@@ -395,19 +428,31 @@ static int parse_args(int argc, char **argv, int first, struct cli *c, int rende
 /* Ctrl-C */
 
 static volatile int interrupt_flag;
+static volatile sig_atomic_t first_signal_s; /* monotonic seconds of the first signal */
 
+/* Under mpirun one Ctrl-C can arrive twice (SIGINT from the terminal, SIGTERM from
+ * mpirun): a second signal within 2 s of the first is the same stop, not a quit. */
 static void on_sigint(int sig)
 {
     (void)sig;
     static const char first[] = "\nptpb: interrupted; finishing the current pass and writing what was rendered "
                                 "(Ctrl-C again to quit)\n";
-    if (interrupt_flag)
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    if (interrupt_flag && !(par_size() > 1 && ts.tv_sec - first_signal_s < 2))
         _exit(EXIT_INTERRUPTED);
+    if (interrupt_flag)
+        return;
     interrupt_flag = 1;
-    ssize_t n = write(STDERR_FILENO, first, sizeof first - 1);
-    (void)n;
+    first_signal_s = (sig_atomic_t)ts.tv_sec;
+    if (par_rank() == 0) {
+        ssize_t n = write(STDERR_FILENO, first, sizeof first - 1);
+        (void)n;
+    }
 }
 
+/* SIGINT; in an MPI job also SIGTERM (what mpirun sends on Ctrl-C) and SIGUSR1 (which
+ * mpirun forwards: `kill -USR1 MPIRUN_PID` stops the job and keeps the result). */
 static void install_sigint(void)
 {
     struct sigaction sa;
@@ -415,6 +460,10 @@ static void install_sigint(void)
     sa.sa_handler = on_sigint;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
+    if (par_size() > 1) {
+        sigaction(SIGTERM, &sa, NULL);
+        sigaction(SIGUSR1, &sa, NULL);
+    }
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -454,8 +503,13 @@ static char *join_command_line(int argc, char **argv)
 static int load_scene(const struct cli *c, ptpb_scene **scene)
 {
     ptpb_error_clear();
-    if (ptpb_scene_load(c->scene, c->sets, c->n_sets, stderr, scene) != PTPB_OK) {
-        library_error(c->scene);
+    FILE *warn = par_rank() > 0 ? fopen("/dev/null", "w") : NULL; /* rank 0 warns */
+    ptpb_status st = ptpb_scene_load(c->scene, c->sets, c->n_sets, warn ? warn : stderr, scene);
+    if (warn)
+        fclose(warn);
+    if (st != PTPB_OK) {
+        if (par_rank() == 0)
+            library_error(c->scene);
         return EXIT_USAGE;
     }
     return 0;
@@ -502,9 +556,9 @@ static void render_options(const struct cli *c, ptpb_render_options *ro)
     }
     if (c->memory_gib > 0.0)
         ro->memory_limit_bytes = c->memory_gib * GIB;
-    ro->progress = isatty(STDERR_FILENO) && !c->no_progress;
+    ro->progress = isatty(STDERR_FILENO) && !c->no_progress && par_rank() == 0;
     ro->interrupt = &interrupt_flag;
-    ro->quiet = c->quiet;
+    ro->quiet = c->quiet || par_rank() > 0;
 }
 
 static int render_status_exit(ptpb_status st)
@@ -543,19 +597,131 @@ static int write_outputs(const struct cli *c, const ptpb_film *film, const ptpb_
     return 0;
 }
 
+/* ---- ptpb_work for the ranks of this job (parallel.h; one rank without MPI) */
+
+struct job {
+    const struct cli *c;
+    const ptpb_scene *scene;
+    char path[PATH_MAX];   /* DIR/checkpoint */
+    double last_s;         /* when the last checkpoint was written (rank 0's clock) */
+};
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* After every round: rank 0 asks for a checkpoint every --checkpoint-every seconds. */
+static int job_sync(void *user, int flags)
+{
+    struct job *j = user;
+    if (par_rank() == 0 && j->c->checkpoint_every > 0 && now_seconds() - j->last_s >= j->c->checkpoint_every)
+        flags |= PTPB_SYNC_CHECKPOINT;
+    return par_or(flags);
+}
+
+/* The sum of every rank's film (and units) into DIR/checkpoint; the same status on every rank. */
+static ptpb_status write_checkpoint(struct job *j, ptpb_film *film)
+{
+    ptpb_error_clear();
+    int64_t units = par_sum_i64(ptpb_film_units_done(film));
+    ptpb_status st = par_reduce_film(film);
+    if (st == PTPB_OK && par_rank() == 0) {
+        ptpb_film_set_units_done(film, units);
+        st = ptpb_checkpoint_write(film, j->scene, j->path);
+        if (st != PTPB_OK)
+            library_error(NULL);
+    }
+    j->last_s = now_seconds();
+    return (ptpb_status)par_bcast_i64(st);
+}
+
+/* A periodic checkpoint during the render: reduce into a copy of rank 0's film. */
+static ptpb_status job_checkpoint(void *user, const ptpb_film *film)
+{
+    struct job *j = user;
+    if (par_size() == 1) {
+        ptpb_error_clear();
+        ptpb_status st = ptpb_checkpoint_write(film, j->scene, j->path);
+        if (st != PTPB_OK)
+            library_error(NULL);
+        j->last_s = now_seconds();
+        return st;
+    }
+    ptpb_film *sum = NULL;
+    if (ptpb_film_clone(film, &sum) != PTPB_OK) {
+        library_error(NULL);
+        par_abort(1);
+    }
+    ptpb_status st = write_checkpoint(j, sum);
+    ptpb_film_destroy(sum);
+    return st;
+}
+
+/* --resume: rank 0 reads and checks DIR/checkpoint; every rank learns how many units
+ * it holds, or that it was refused (exit 2) or unreadable (exit 1). */
+static int read_resume(struct job *j, ptpb_scene *scene, const ptpb_render_options *ro, ptpb_work *w,
+                       ptpb_film **base)
+{
+    int64_t start = 0, rc = 0;
+    if (par_rank() == 0) {
+        ptpb_error_clear();
+        ptpb_status st = ptpb_checkpoint_read(j->path, scene, ro, base);
+        if (st != PTPB_OK) {
+            library_error(NULL);
+            rc = render_status_exit(st);
+        } else {
+            start = ptpb_film_units_done(*base);
+        }
+    }
+    if ((rc = par_bcast_i64(rc)) != 0)
+        return (int)rc;
+    w->start = par_bcast_i64(start);
+    w->base = *base;
+    return 0;
+}
+
 static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
 {
     ptpb_render_options ro;
     render_options(c, &ro);
     install_sigint();
-    ptpb_film *film = NULL;
+    struct job job = {c, scene, "", now_seconds()};
+    snprintf(job.path, sizeof job.path, "%s/checkpoint", c->out_dir);
+    ptpb_work work = {par_rank(), par_size(), 0, NULL, job_sync, c->no_checkpoint ? NULL : job_checkpoint, &job};
+    ro.work = &work;
+    ptpb_film *film = NULL, *base = NULL;
+    int rc = c->resume ? read_resume(&job, scene, &ro, &work, &base) : 0;
+    if (rc)
+        return rc;
     ptpb_error_clear();
     ptpb_status st = ptpb_render(scene, &ro, &film);
+    ptpb_film_destroy(base);
     if (st != PTPB_OK) {
         library_error(NULL);
+        if (par_size() > 1)
+            par_abort(render_status_exit(st));
         return render_status_exit(st);
     }
-    int rc = write_outputs(c, film, scene, cmdline);
+    /* the job's result: every rank's sums into rank 0's film, then the checkpoint (unless
+     * a stop inside a unit left part of one in it) and the outputs */
+    if (c->no_checkpoint || ptpb_film_partial(film)) {
+        int64_t units = par_sum_i64(ptpb_film_units_done(film));
+        if (par_reduce_film(film) == PTPB_OK && par_rank() == 0)
+            ptpb_film_set_units_done(film, units);
+    } else if (write_checkpoint(&job, film) != PTPB_OK) {
+        rc = 1;
+    }
+    if (par_rank() == 0) {
+        ptpb_film_finish(film);
+        if (ptpb_film_partial(film) && !c->no_checkpoint && !c->quiet)
+            fprintf(stderr, "ptpb: stopped inside a work unit: %s stays the last one written at the end of a round\n",
+                    job.path);
+        int wrc = write_outputs(c, film, scene, cmdline);
+        rc = rc ? rc : wrc;
+    }
     ptpb_film_destroy(film);
     return rc;
 }
@@ -628,13 +794,17 @@ static int cmd_help(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+    if (argc >= 2 && strcmp(argv[1], "render") == 0) {
+        par_init(&argc, &argv);
+        int rc = cmd_render(argc, argv);
+        par_finalize();
+        return rc;
+    }
     if (argc < 2) {
         fputs(usage_main, stderr);
         return EXIT_USAGE;
     }
     const char *cmd = argv[1];
-    if (strcmp(cmd, "render") == 0)
-        return cmd_render(argc, argv);
     if (strcmp(cmd, "info") == 0)
         return cmd_info(argc, argv);
     if (strcmp(cmd, "help") == 0)

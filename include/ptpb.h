@@ -70,6 +70,8 @@ int ptpb_scene_rr_depth(const ptpb_scene *scene);
 /* Bytes the film of this scene needs (transient cube + steady image + counters). */
 size_t ptpb_scene_film_bytes(const ptpb_scene *scene);
 
+typedef struct ptpb_work ptpb_work;
+
 typedef struct ptpb_render_options {
     int threads;                 /* 0 = the scene's renderer.threads, else all cores */
     int seed_set;                /* nonzero: seed overrides renderer.seed */
@@ -87,6 +89,11 @@ typedef struct ptpb_render_options {
      * at the end) with the work done so far and the total, in the integrator's units
      * (samples or iterations), as the progress bar shows them; may be NULL. */
     void (*on_progress)(void *user, double done, double total);
+    /* NULL (default): the whole render in this process, and ptpb_render returns a
+     * finished film. Else this process's share of it (ptpb_work below) and ptpb_render
+     * returns the film's sums, unfinished: the caller reduces them and calls
+     * ptpb_film_finish. */
+    const ptpb_work *work;
 } ptpb_render_options;
 
 void ptpb_render_options_default(ptpb_render_options *opts);
@@ -135,6 +142,78 @@ ptpb_status ptpb_write_outputs(const ptpb_film *film, const ptpb_scene *scene,
  * *text owns the string (release with ptpb_free). */
 ptpb_status ptpb_meta_json(const ptpb_film *film, const ptpb_scene *scene, const ptpb_output_options *opts,
                            char **text);
+
+/* ---------------------------------------------------------------------------------- */
+/* Sharing a render between processes (MPI) and checkpoints. The library knows no MPI:
+ * the caller (apps/) passes its share and the callbacks that talk to the other ranks.
+ *
+ * A render is a sequence of work units: an iteration of a progressive method (photon
+ * beams, photon points, PTPT; iteration i depends only on (seed, i) and the schedule
+ * R_i, T_i), or one sample per pixel of the path tracer (sample k of pixel p depends only
+ * on (seed, p, k)). Units start .. end (end: integrator.iterations or renderer.spp) are
+ * dealt out in rounds: in round j, rank r renders unit start + j ranks + r (the path
+ * tracer: a block of samples per unit slot). After every round every rank calls sync
+ * (the same number of times on every rank), so that all ranks stop after the same round
+ * and write checkpoints at the same round. The film's sums then hold exactly the units
+ * rendered (plus, after a stop inside a unit, the part of it that was rendered: each
+ * pixel is normalised by its own sample count, so the result stays a correct estimate). */
+#define PTPB_SYNC_INTERRUPT 1  /* stop: interrupted (Ctrl-C) */
+#define PTPB_SYNC_TIMEOUT 2    /* stop: renderer.timeout passed */
+#define PTPB_SYNC_PARTIAL 4    /* a film holds part of a unit (stopped inside it) */
+#define PTPB_SYNC_CHECKPOINT 8 /* write a checkpoint after this round */
+
+struct ptpb_work {
+    int rank, ranks;        /* this process renders share `rank` of `ranks` (0 of 1: all) */
+    int64_t start;          /* units already done (ptpb_film_units_done of a checkpoint) */
+    const ptpb_film *base;  /* NULL, or a checkpoint's film (ptpb_checkpoint_read) whose sums
+                             * this process starts from: give it to one rank only */
+    /* Called on every rank after every round with this rank's PTPB_SYNC_* flags; returns
+     * the flags agreed by all ranks (their OR, plus PTPB_SYNC_CHECKPOINT when one is due).
+     * NULL: the flags are this rank's. */
+    int (*sync)(void *user, int flags);
+    /* Called on every rank when the agreed flags hold PTPB_SYNC_CHECKPOINT, with this
+     * rank's film (sums, unfinished; not to be changed). NULL: no checkpoints. */
+    ptpb_status (*checkpoint)(void *user, const ptpb_film *film);
+    void *user;
+};
+
+/* The film's sums before ptpb_film_finish, in double (layout as ptpb_film_data; steady
+ * (H, W, 3); samples: camera samples per pixel). Pointers into the film, to be reduced in
+ * place. */
+typedef struct ptpb_film_sums {
+    double *data;
+    double *steady;
+    uint32_t *samples;
+    size_t n_data, n_steady, n_pixels;
+} ptpb_film_sums;
+
+/* The sums of an unfinished film (PTPB_ERR_ARGUMENT if it is finished). */
+ptpb_status ptpb_film_get_sums(ptpb_film *film, ptpb_film_sums *out);
+/* Complete work units the film holds ("iterations" or "samples" per pixel, as
+ * ptpb_film_units says), and setting it after a reduction (the sum over the ranks). */
+int64_t ptpb_film_units_done(const ptpb_film *film);
+const char *ptpb_film_units(const ptpb_film *film);
+void ptpb_film_set_units_done(ptpb_film *film, int64_t units);
+/* 1 if the film holds part of a unit (a stop inside one): no checkpoint can continue it. */
+int ptpb_film_partial(const ptpb_film *film);
+/* A copy of the film (sums or finished values, settings, counters); *out owns it. */
+ptpb_status ptpb_film_clone(const ptpb_film *film, ptpb_film **out);
+/* Divide the sums by the sample counts (idempotent). */
+void ptpb_film_finish(ptpb_film *film);
+
+/* Write a checkpoint of the film's sums (unfinished film) to path, atomically (a
+ * temporary file in the same directory, then renamed; the directory is created if
+ * missing): the sums, the units done, the schedule state, the seed, and a fingerprint of
+ * the scene (its effective settings without the iteration and sample counts, the seed,
+ * threads and timeout), the film shape and the method. */
+ptpb_status ptpb_checkpoint_write(const ptpb_film *film, const ptpb_scene *scene, const char *path);
+/* Read a checkpoint for continuing a render of scene with opts (its seed): refused with
+ * PTPB_ERR_ARGUMENT and a message naming what differs (method, film shape, seed,
+ * settings) if it belongs to another render (ptpb_render refuses one that holds more
+ * units than the scene asks for, also PTPB_ERR_ARGUMENT); PTPB_ERR_IO if it cannot be read. On success *out owns a film of sums to pass
+ * as ptpb_work.base, with ptpb_film_units_done units. */
+ptpb_status ptpb_checkpoint_read(const char *path, const ptpb_scene *scene, const ptpb_render_options *opts,
+                                 ptpb_film **out);
 
 /* ---------------------------------------------------------------------------------- */
 /* Utilities for tools (apps/: video, profile, streak, view). Thin wrappers over the

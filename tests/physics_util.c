@@ -167,13 +167,13 @@ int phys_compare(const char *what, const double *mean, const double *se, const d
  * exponential's integral over it. */
 static void deposit_delayed(struct ptpb_film *f, int px, int py, double t_ns, rgb w, double tau)
 {
-    float *bins = film_pixel_bins(f, px, py);
+    double *bins = film_pixel_bins(f, px, py);
     for (int j = 0; j < f->bins; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         if (b <= t_ns)
             continue;
         double frac = exp(-(fmax(a, t_ns) - t_ns) / tau) - exp(-(b - t_ns) / tau);
-        bins[3 * j] += (float)(w.r * frac), bins[3 * j + 1] += (float)(w.g * frac), bins[3 * j + 2] += (float)(w.b * frac);
+        bins[3 * j] += w.r * frac, bins[3 * j + 1] += w.g * frac, bins[3 * j + 2] += w.b * frac;
     }
     size_t pix = (size_t)py * f->width + px;
     f->steady[3 * pix] += w.r, f->steady[3 * pix + 1] += w.g, f->steady[3 * pix + 2] += w.b;

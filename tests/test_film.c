@@ -8,7 +8,7 @@
 
 static double bin_sum(struct ptpb_film *f, int px, int py, int c)
 {
-    float *b = film_pixel_bins(f, px, py);
+    double *b = film_pixel_bins(f, px, py);
     double s = 0;
     for (int j = 0; j < f->bins; j++)
         s += b[3 * j + c];
@@ -23,7 +23,7 @@ int main(void)
     CHECK_NEAR(f->bin_ns, 0.1, 1e-15);
     struct emission_profile pulse = {PROFILE_PULSE, 0.0, 0.0};
     film_deposit(f, 1, 2, 5.05, rgb_make(1, 2, 3), &pulse);
-    float *b = film_pixel_bins(f, 1, 2);
+    double *b = film_pixel_bins(f, 1, 2);
     CHECK_NEAR(b[3 * 30 + 1], 2.0, 0);
     film_deposit(f, 1, 2, 1.99, rgb_gray(1), &pulse);  /* before the window */
     film_deposit(f, 1, 2, 12.0, rgb_gray(1), &pulse);  /* at t_max: outside */
@@ -46,7 +46,7 @@ int main(void)
     /* continuous from 3.05 ns: bin 10 [3.0, 3.1) gets 0.05, later bins 0.1 each */
     struct emission_profile cont = {PROFILE_CONTINUOUS, 0.0, 0.0};
     film_deposit(f, 3, 1, 3.05, rgb_gray(2), &cont);
-    float *c = film_pixel_bins(f, 3, 1);
+    double *c = film_pixel_bins(f, 3, 1);
     CHECK_NEAR(c[3 * 9], 0.0, 0);
     CHECK_NEAR(c[3 * 10], 2 * 0.05, 1e-6);
     CHECK_NEAR(c[3 * 11], 2 * 0.1, 1e-6);
@@ -66,7 +66,7 @@ int main(void)
     CHECK(f->bins == 1 && !f->windowed);
     film_deposit(f, 0, 0, 1e6, rgb_gray(1), &pulse);
     CHECK_NEAR(film_pixel_bins(f, 0, 0)[0], 1.0, 0);
-    CHECK(film_bytes(10, 10, 7) == 10 * 10 * 7 * 3 * 4 + 10 * 10 * 3 * 8 + 10 * 10 * 4);
+    CHECK(film_bytes(10, 10, 7) == 10 * 10 * 7 * 3 * 8 + 10 * 10 * 3 * 8 + 10 * 10 * 4);
     ptpb_film_destroy(f);
     return check_summary("test_film");
 }

@@ -149,13 +149,13 @@ static void test_film_box(void)
         film_deposit_box(a, 0, 0, lo, hi, rgb_gray(1.0), &profiles[k]);
         double ref[20] = {0};
         for (int i = 0; i < n; i++) {
-            memset(b->data, 0, sizeof(float) * 3 * ts.bins);
+            memset(b->sums, 0, sizeof(double) * 3 * ts.bins);
             film_deposit(b, 0, 0, lo + (hi - lo) * (i + 0.5) / n, rgb_gray(1.0), &profiles[k]);
             for (int j = 0; j < ts.bins; j++)
-                ref[j] += b->data[3 * j] / (double)n;
+                ref[j] += b->sums[3 * j] / (double)n;
         }
         for (int j = 0; j < ts.bins; j++)
-            worst = fmax(worst, fabs(a->data[3 * j] - ref[j]));
+            worst = fmax(worst, fabs(a->sums[3 * j] - ref[j]));
         CHECK_NEAR(a->steady[0], 1.0, 1e-12);
         ptpb_film_destroy(a);
         ptpb_film_destroy(b);

@@ -42,7 +42,7 @@ static void test_kernels(void)
         film_deposit_kernel(f, 0, 0, 5.03, rgb_gray(1), &pulse, ks[k], 0.45, 0, 0);
         film_deposit_kernel(f, 1, 0, 5.03, rgb_gray(1), &cont, ks[k], 0.45, 0, 0);
         double sum = 0, mean = 0;
-        float *b = film_pixel_bins(f, 0, 0), *c = film_pixel_bins(f, 1, 0);
+        double *b = film_pixel_bins(f, 0, 0), *c = film_pixel_bins(f, 1, 0);
         for (int j = 0; j < 50; j++) {
             sum += b[3 * j];
             mean += b[3 * j] * (j + 0.5) * 0.2;

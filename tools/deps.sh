@@ -4,8 +4,9 @@
 # needed and fails. Usage: tools/deps.sh [extra-package ...]
 set -eu
 # ffmpeg: `ptpb video` and its test (ffprobe); chromium: the HTML viewer's browser test;
-# python3-dev, python3-pytest: the Python module (make python) and its test.
-pkgs="build-essential cmake pkg-config libembree-dev libcjson-dev libopenexr-dev libassimp-dev libpng-dev python3 python3-numpy ffmpeg chromium python3-dev python3-pytest $*"
+# python3-dev, python3-pytest: the Python module (make python) and its test;
+# libopenmpi-dev, openmpi-bin: mpirun -np N ptpb render (optional in CMake) and tests/test_mpi.sh.
+pkgs="build-essential cmake pkg-config libembree-dev libcjson-dev libopenexr-dev libassimp-dev libpng-dev python3 python3-numpy ffmpeg chromium python3-dev python3-pytest libopenmpi-dev openmpi-bin $*"
 missing=""
 for p in $pkgs; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

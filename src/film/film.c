@@ -6,6 +6,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/status.h"
 #include "lights/light.h"
@@ -13,7 +14,7 @@
 size_t film_bytes(int width, int height, int bins)
 {
     size_t px = (size_t)width * (size_t)height;
-    return px * (size_t)bins * 3 * sizeof(float) + px * 3 * sizeof(double) + px * sizeof(uint32_t);
+    return px * (size_t)bins * 3 * sizeof(double) + px * 3 * sizeof(double) + px * sizeof(uint32_t);
 }
 
 ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out)
@@ -30,10 +31,10 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
     f->bin_ns = ts->enabled ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : INFINITY;
     f->unwarp = ts->unwarp;
     size_t px = (size_t)width * (size_t)height;
-    f->data = calloc(px * (size_t)f->bins * 3, sizeof(float));
+    f->sums = calloc(px * (size_t)f->bins * 3, sizeof(double));
     f->steady = calloc(px * 3, sizeof(double));
     f->samples = calloc(px, sizeof(uint32_t));
-    if (!f->data || !f->steady || !f->samples) {
+    if (!f->sums || !f->steady || !f->samples) {
         int bins = f->bins;
         ptpb_film_destroy(f);
         return error_set(PTPB_ERR_MEMORY, "out of memory allocating a %d x %d x %d film", width, height, bins);
@@ -76,27 +77,38 @@ void film_setting_string(struct ptpb_film *f, const char *key, const char *v)
         snprintf(e->string, sizeof e->string, "%s", v);
 }
 
+void film_setting_update(struct ptpb_film *f, const char *key, double v)
+{
+    for (int i = 0; i < f->n_method_settings; i++)
+        if (f->method_settings[i].type == FILM_SETTING_NUMBER && strcmp(f->method_settings[i].key, key) == 0) {
+            f->method_settings[i].number = v;
+            return;
+        }
+    film_setting_number(f, key, v);
+}
+
 void ptpb_film_destroy(struct ptpb_film *f)
 {
     if (!f)
         return;
+    free(f->sums);
     free(f->data);
     free(f->steady);
     free(f->samples);
     free(f);
 }
 
-static inline void add_bin(float *bins, int j, rgb v, double w)
+static inline void add_bin(double *bins, int j, rgb v, double w)
 {
-    bins[3 * j + 0] += (float)(v.r * w);
-    bins[3 * j + 1] += (float)(v.g * w);
-    bins[3 * j + 2] += (float)(v.b * w);
+    bins[3 * j + 0] += v.r * w;
+    bins[3 * j + 1] += v.g * w;
+    bins[3 * j + 2] += v.b * w;
 }
 
 static double normal_cdf(double x) { return 0.5 * erfc(-x * 0.70710678118654752440); }
 
 /* Gaussian pulse centred at c: each bin gets the Gaussian's integral over it. */
-static void deposit_gaussian(struct ptpb_film *f, float *bins, double c, double sigma, rgb v)
+static void deposit_gaussian(struct ptpb_film *f, double *bins, double c, double sigma, rgb v)
 {
     double lo = c - 8.0 * sigma, hi = c + 8.0 * sigma;
     int j0 = (int)floor((lo - f->t_min_ns) / f->bin_ns), j1 = (int)floor((hi - f->t_min_ns) / f->bin_ns);
@@ -114,7 +126,7 @@ static void deposit_gaussian(struct ptpb_film *f, float *bins, double c, double 
 }
 
 /* Source switched on at `on`: bin j gets the duration of [on, inf) inside it. */
-static void deposit_continuous(struct ptpb_film *f, float *bins, double on, rgb v)
+static void deposit_continuous(struct ptpb_film *f, double *bins, double on, rgb v)
 {
     double x = (on - f->t_min_ns) / f->bin_ns;
     int j0 = x <= 0 ? 0 : (int)floor(x);
@@ -133,7 +145,7 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
     st[0] += v.r;
     st[1] += v.g;
     st[2] += v.b;
-    float *bins = f->data + pix * (size_t)f->bins * 3;
+    double *bins = f->sums + pix * (size_t)f->bins * 3;
     if (!f->windowed) {
         add_bin(bins, 0, v, 1.0);
         return;
@@ -158,7 +170,7 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
 /* ---- box-spread deposits (film_deposit_box) */
 
 /* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. */
-static void box_pulse(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
+static void box_pulse(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
 {
     /* bin indices by truncation, clamped first (a bin below 0 then reads as 0 and adds
      * no overlap); no libm calls in this hot path */
@@ -186,7 +198,7 @@ static double covered_integral(double x, double a, double b)
 }
 
 /* Continuous source switched on at an arrival time uniform in [lo, hi]. */
-static void box_continuous(struct ptpb_film *f, float *bins, double lo, double hi, rgb v)
+static void box_continuous(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
 {
     double x = (lo - f->t_min_ns) / f->bin_ns;
     int j0 = x <= 0 ? 0 : (int)floor(x);
@@ -202,7 +214,7 @@ static void box_continuous(struct ptpb_film *f, float *bins, double lo, double h
 static double normal_cdf_integral(double x) { return x * normal_cdf(x) + 0.39894228040143267794 * exp(-0.5 * x * x); }
 
 /* Gaussian pulse (sigma) whose centre is uniform in [lo, hi]. */
-static void box_gaussian(struct ptpb_film *f, float *bins, double lo, double hi, double sigma, rgb v)
+static void box_gaussian(struct ptpb_film *f, double *bins, double lo, double hi, double sigma, rgb v)
 {
     int j0 = (int)floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns);
     int j1 = (int)floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns);
@@ -231,7 +243,7 @@ void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, doubl
     st[0] += v.r;
     st[1] += v.g;
     st[2] += v.b;
-    float *bins = f->data + pix * (size_t)f->bins * 3;
+    double *bins = f->sums + pix * (size_t)f->bins * 3;
     double lo = t_lo_ns + p->t0_ns, hi = t_hi_ns + p->t0_ns;
     switch (p->type) {
     case PROFILE_PULSE:
@@ -246,26 +258,86 @@ void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, doubl
     }
 }
 
+/* Divides the double sums by the counts and stores them as float32 over the same memory
+ * (value i's 4 bytes land at or below the 8 bytes it was read from, so a forward pass
+ * never overwrites a sum it has yet to read; memcpy keeps the type punning defined),
+ * then shrinks the block. */
 void film_finish(struct ptpb_film *f)
 {
     if (f->finished)
         return;
     size_t px = (size_t)f->width * f->height, per = (size_t)f->bins * 3;
     double sum_bins = 0, sum_steady = 0;
+    char *mem = (char *)f->sums;
     for (size_t i = 0; i < px; i++) {
         double inv = f->samples[i] ? 1.0 / f->samples[i] : 0.0;
-        float *b = f->data + i * per;
         for (size_t k = 0; k < per; k++) {
-            b[k] = (float)(b[k] * inv);
-            sum_bins += b[k];
+            size_t n = i * per + k;
+            double v;
+            memcpy(&v, mem + n * sizeof(double), sizeof v);
+            float out = (float)(v * inv);
+            memcpy(mem + n * sizeof(float), &out, sizeof out);
+            sum_bins += out;
         }
         for (int c = 0; c < 3; c++) {
             f->steady[3 * i + c] *= inv;
             sum_steady += f->steady[3 * i + c];
         }
     }
+    float *data = realloc(mem, px * per * sizeof(float));
+    f->data = data ? data : (float *)(void *)mem;
+    f->sums = NULL;
     f->in_window_fraction = sum_steady > 0 ? sum_bins / sum_steady : 0.0;
     f->finished = 1;
+}
+
+void ptpb_film_finish(struct ptpb_film *f) { film_finish(f); }
+
+ptpb_status ptpb_film_get_sums(struct ptpb_film *f, ptpb_film_sums *out)
+{
+    if (f->finished)
+        return error_set(PTPB_ERR_ARGUMENT, "the film is finished: its sums are gone (render with ptpb_render_options.work)");
+    size_t px = (size_t)f->width * f->height;
+    *out = (ptpb_film_sums){f->sums, f->steady, f->samples, px * (size_t)f->bins * 3, px * 3, px};
+    return PTPB_OK;
+}
+
+int64_t ptpb_film_units_done(const struct ptpb_film *f) { return f->units_done; }
+const char *ptpb_film_units(const struct ptpb_film *f) { return f->units ? f->units : "samples"; }
+int ptpb_film_partial(const struct ptpb_film *f) { return f->partial; }
+
+/* The count is also meta.json's method_settings "iterations_done" or "spp_done". */
+void ptpb_film_set_units_done(struct ptpb_film *f, int64_t units)
+{
+    f->units_done = units;
+    film_setting_update(f, f->units && strcmp(f->units, "iterations") == 0 ? "iterations_done" : "spp_done",
+                        (double)units);
+}
+
+ptpb_status ptpb_film_clone(const struct ptpb_film *src, struct ptpb_film **out)
+{
+    struct ptpb_film *f = malloc(sizeof *f);
+    if (!f)
+        return error_set(PTPB_ERR_MEMORY, "out of memory copying the film");
+    *f = *src;
+    size_t px = (size_t)src->width * src->height, n = px * (size_t)src->bins * 3;
+    f->sums = src->sums ? malloc(n * sizeof(double)) : NULL;
+    f->data = src->data ? malloc(n * sizeof(float)) : NULL;
+    f->steady = malloc(px * 3 * sizeof(double));
+    f->samples = malloc(px * sizeof(uint32_t));
+    if ((src->sums && !f->sums) || (src->data && !f->data) || !f->steady || !f->samples) {
+        ptpb_film_destroy(f);
+        return error_set(PTPB_ERR_MEMORY, "out of memory copying a %d x %d x %d film", src->width, src->height,
+                         src->bins);
+    }
+    if (src->sums)
+        memcpy(f->sums, src->sums, n * sizeof(double));
+    if (src->data)
+        memcpy(f->data, src->data, n * sizeof(float));
+    memcpy(f->steady, src->steady, px * 3 * sizeof(double));
+    memcpy(f->samples, src->samples, px * sizeof(uint32_t));
+    *out = f;
+    return PTPB_OK;
 }
 
 void ptpb_film_dims(const struct ptpb_film *f, int *width, int *height, int *bins)
@@ -308,9 +380,9 @@ double ptpb_film_mse(const struct ptpb_film *f, const float *ref)
     double sum = 0;
     for (size_t i = 0; i < px; i++) {
         double scale = f->finished ? 1.0 : (f->samples[i] ? 1.0 / f->samples[i] : 0.0);
-        const float *b = f->data + i * per, *r = ref + i * per;
+        const float *r = ref + i * per;
         for (size_t k = 0; k < per; k++) {
-            double d = b[k] * scale - r[k];
+            double d = (f->finished ? f->data[i * per + k] : f->sums[i * per + k]) * scale - r[k];
             sum += d * d;
         }
     }

@@ -1,8 +1,10 @@
-/* film.h - the transient film: W x H pixels x T time bins x RGB (float32, layout
- * (H, W, T, 3), C order) plus a double-precision steady image and per-pixel sample
- * counts. A bin holds the pixel's radiance integrated over the bin's duration
- * (W sr^-1 m^-2 ns); the steady image holds the radiance integrated over all times.
- * During rendering both hold sums over samples; film_finish divides by the counts.
+/* film.h - the transient film: W x H pixels x T time bins x RGB (layout (H, W, T, 3),
+ * C order) plus a double-precision steady image and per-pixel sample counts. A bin holds
+ * the pixel's radiance integrated over the bin's duration (W sr^-1 m^-2 ns); the steady
+ * image holds the radiance integrated over all times. During rendering both hold sums
+ * over samples in double (`sums`: float32 sums of many small deposits would round at
+ * 1e-5 relative, and a render split over ranks or resumed must add up to the same
+ * result); film_finish divides by the counts into the float32 `data`, in place.
  *
  * Emission profiles are applied at deposit time, exactly: a pulse lands in the bin of its
  * arrival time, a Gaussian is spread by the integral of the Gaussian over each bin, a
@@ -41,7 +43,8 @@ struct ptpb_film {
     int windowed;          /* 1: bins cover [t_min, t_max); 0: one bin, all times */
     double t_min_ns, t_max_ns, bin_ns;
     int unwarp;
-    float *data;           /* H * W * T * 3 */
+    double *sums;          /* H * W * T * 3 while rendering; NULL after film_finish */
+    float *data;           /* H * W * T * 3 after film_finish (the same memory); else NULL */
     double *steady;        /* H * W * 3 */
     uint32_t *samples;     /* H * W camera samples taken */
     int stopped;           /* set by the integrator: 1 if it stopped early (Ctrl-C or the timeout) */
@@ -52,11 +55,20 @@ struct ptpb_film {
     uint64_t seed;
     int threads;
     double in_window_fraction; /* sum of bins / steady, over the whole image */
+    /* the work units (ptpb_work) held: complete ones, and whether part of one more is in */
+    int64_t units_done;
+    const char *units;     /* "iterations" or "samples" (per pixel); static */
+    int partial;           /* 1: stopped inside a unit, part of it is in the sums */
+    /* the radius/bandwidth schedule (progressive.h) of a progressive method, for the
+     * checkpoint: R_1 (metres), T_1 (ns), alpha, beta_R, beta_T; has_schedule 0 if none */
+    int has_schedule;
+    double schedule[5];
     /* the integrator's effective (derived) settings, in order, for meta.json */
     struct film_setting method_settings[FILM_SETTINGS_MAX];
     int n_method_settings;
 };
 
+/* Bytes of a film while rendering (double sums) */
 size_t film_bytes(int width, int height, int bins);
 ptpb_status film_create(int width, int height, const struct transient_settings *ts, struct ptpb_film **out);
 
@@ -75,12 +87,15 @@ void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, doubl
 void film_setting_number(struct ptpb_film *f, const char *key, double v);
 void film_setting_bool(struct ptpb_film *f, const char *key, int v);
 void film_setting_string(struct ptpb_film *f, const char *key, const char *v);
+/* Set the number value of the setting `key` (added if missing). */
+void film_setting_update(struct ptpb_film *f, const char *key, double v);
 /* Divide sums by the sample counts (idempotent). */
 void film_finish(struct ptpb_film *f);
 
-static inline float *film_pixel_bins(struct ptpb_film *f, int px, int py)
+/* The sums of a pixel's bins (an unfinished film). */
+static inline double *film_pixel_bins(struct ptpb_film *f, int px, int py)
 {
-    return f->data + ((size_t)py * f->width + px) * (size_t)f->bins * 3;
+    return f->sums + ((size_t)py * f->width + px) * (size_t)f->bins * 3;
 }
 
 #endif

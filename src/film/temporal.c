@@ -61,11 +61,11 @@ double temporal_kernel_cdf_integral(enum temporal_kernel k, double h, double x)
     return 0.0;
 }
 
-static void add(float *bins, int j, rgb v, double w)
+static void add(double *bins, int j, rgb v, double w)
 {
-    bins[3 * j + 0] += (float)(v.r * w);
-    bins[3 * j + 1] += (float)(v.g * w);
-    bins[3 * j + 2] += (float)(v.b * w);
+    bins[3 * j + 0] += v.r * w;
+    bins[3 * j + 1] += v.g * w;
+    bins[3 * j + 2] += v.b * w;
 }
 
 /* Bins j0..j1 that the kernel around c touches (continuous: to the end). */
@@ -92,7 +92,7 @@ void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v
     f->steady[3 * pix + 0] += v.r;
     f->steady[3 * pix + 1] += v.g;
     f->steady[3 * pix + 2] += v.b;
-    float *bins = film_pixel_bins(f, px, py);
+    double *bins = film_pixel_bins(f, px, py);
     double c = t_ns + p->t0_ns;
     if (p->type == PROFILE_GAUSSIAN) /* sample the emission time (Box-Muller) */
         c += profile_sigma_ns(p) * sqrt(-2.0 * log1p(-u1)) * cos(2.0 * 3.14159265358979323846 * u2);

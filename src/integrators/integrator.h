@@ -21,7 +21,28 @@ struct render_context {
     void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
     void *user;
     void (*on_progress)(void *user, double done, double total); /* may be NULL */
+    /* this process's share of the work units (ptpb_work; 0 of 1 from 0 without one) */
+    int rank, ranks;
+    int64_t start_unit;    /* units already done (a checkpoint's) */
+    const ptpb_work *work; /* NULL: the whole render here */
 };
+
+/* ---- Work units in rounds (ptpb_work in ptpb.h). An integrator renders units
+ * ctx->start_unit .. end: it calls render_units_begin once, then for each round j <
+ * render_rounds its slot render_slot (units [u, u + per_slot) clipped to end, or none),
+ * adds the units it completed to film->units_done, and calls render_round_end after
+ * every round, on every rank, stopping when that returns nonzero. */
+ptpb_status render_units_begin(const struct render_context *ctx, struct ptpb_film *film, int64_t end,
+                               const char *units);
+int64_t render_rounds(const struct render_context *ctx, int64_t end, int64_t per_slot);
+/* The first unit of this rank's slot in round j, or -1 if it has none. */
+int64_t render_slot(const struct render_context *ctx, int64_t j, int64_t end, int64_t per_slot);
+/* After a round: stopped (this rank stopped: interrupt or timeout) and partial (inside a
+ * unit) are agreed with the other ranks (ptpb_work.sync), a checkpoint is written when
+ * asked, and the agreed stop is recorded in the film (stopped, interrupted, timed_out,
+ * partial). Returns 1 to stop; *st gets a failed checkpoint's status. */
+int render_round_end(const struct render_context *ctx, struct ptpb_film *film, int stopped, int partial,
+                     ptpb_status *st);
 
 /* The pixels of a w x h image in 8 x 8 tiles, rendered in parallel (dynamic schedule,
  * one tile per thread at a time, so a pixel is only ever written by one thread) until

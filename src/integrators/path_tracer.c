@@ -333,6 +333,14 @@ static int pass_size(int pixels)
     return pass;
 }
 
+/* Samples per pixel in one rank's slot of a round when several ranks share the path
+ * tracer: about four rounds' worth of the samples left, at most a pass, at least 1. */
+static int64_t block_size(int left, int ranks, int pass)
+{
+    int64_t b = ((int64_t)left + 4 * ranks - 1) / (4 * ranks);
+    return b < 1 ? 1 : b > pass ? pass : b;
+}
+
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
@@ -343,20 +351,44 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     film_setting_number(film, "max_bounces", s->integrator.max_bounces);
     film_setting_number(film, "rr_depth", s->integrator.rr_depth);
     film_setting_string(film, "temporal_kernel", "histogram");
+    ptpb_status st = render_units_begin(ctx, film, spp, "samples");
+    if (st != PTPB_OK)
+        return st;
     struct progress prog;
-    progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
+    int pixels = s->camera.width * s->camera.height;
+    progress_begin(&prog, (double)pixels * (double)(spp - ctx->start_unit) / ctx->ranks, "samples", ctx->progress);
     double done = 0;
-    /* iterations are reported in units of 4 samples per pixel, at the ends of passes */
-    for (int s0 = 0, s1; s0 < spp && !stop; s0 = s1) {
-        int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass);
-        s1 = s0 + step < spp ? s0 + step : spp;
-        stop = render_pass(&base, ctx, s0, s1, &prog, &done);
-        if (!stop && s1 % 4 == 0)
-            render_iteration_done(ctx, film, s1 / 4);
+    if (ctx->ranks == 1) {
+        /* passes grow from 4 samples to `pass` (from a checkpoint: as they would have);
+         * iterations are reported in units of 4 samples per pixel, at the ends of passes */
+        for (int s0 = (int)ctx->start_unit, s1; s0 < spp && !stop; s0 = s1) {
+            int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass), stopped = render_should_stop(ctx), partial = 0;
+            s1 = s0 + step < spp ? s0 + step : spp;
+            if (!stopped && !(stopped = partial = render_pass(&base, ctx, s0, s1, &prog, &done))) {
+                film->units_done += s1 - s0;
+                if (s1 % 4 == 0)
+                    render_iteration_done(ctx, film, s1 / 4);
+            }
+            stop = render_round_end(ctx, film, stopped, partial, &st);
+        }
+    } else {
+        /* several ranks: slots of `block` samples per pixel, dealt out in rounds */
+        int64_t block = block_size(spp - (int)ctx->start_unit, ctx->ranks, pass), rounds = render_rounds(ctx, spp, block);
+        for (int64_t j = 0; j < rounds && !stop; j++) {
+            int64_t s0 = render_slot(ctx, j, spp, block);
+            int stopped = 0, partial = 0;
+            if (s0 >= 0) {
+                int s1 = s0 + block < spp ? (int)(s0 + block) : spp;
+                stopped = render_should_stop(ctx);
+                if (!stopped && !(stopped = partial = render_pass(&base, ctx, (int)s0, s1, &prog, &done)))
+                    film->units_done += s1 - s0;
+            }
+            stop = render_round_end(ctx, film, stopped, partial, &st);
+        }
     }
     progress_end(&prog, done);
-    film->stopped = stop;
-    return PTPB_OK;
+    film_setting_number(film, "spp_done", (double)film->units_done);
+    return st;
 }
 
 const struct integrator_desc integrator_transient_path_tracer = {
@@ -441,22 +473,42 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
     film_setting_bool(film, "progressive", o.progressive);
     film_setting_number(film, "max_bounces", s->integrator.max_bounces);
     film_setting_number(film, "rr_depth", s->integrator.rr_depth);
+    film->has_schedule = 1;
+    film->schedule[0] = 0.0;
+    film->schedule[1] = o.time_bandwidth_ns;
+    film->schedule[2] = o.alpha;
+    film->schedule[3] = 0.0;
+    film->schedule[4] = o.progressive ? 1.0 : 0.0;
+    ptpb_status st = render_units_begin(ctx, film, o.iterations, "iterations");
+    if (st != PTPB_OK)
+        return st;
+    /* iterations ctx->start_unit .. in rounds over the ranks; T_i by advancing from T_1 */
     struct progress prog;
-    progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
-                   ctx->progress);
+    int64_t rounds = render_rounds(ctx, o.iterations, 1), at = 0;
+    progress_begin(&prog, (double)s->camera.width * s->camera.height * (double)rounds * o.spp_per_iteration,
+                   "samples", ctx->progress);
     double done = 0;
-    int stop = 0, finished = 0;
-    for (int i = 0; i < o.iterations && !stop; i++) {
-        base.h_ns = sched.T;
-        stop = render_pass(&base, ctx, i * o.spp_per_iteration, (i + 1) * o.spp_per_iteration, &prog, &done);
-        if (!stop)
-            render_iteration_done(ctx, film, finished = i + 1);
-        progressive_advance(&sched);
+    int stop = 0;
+    for (int64_t j = 0; j < rounds && !stop; j++) {
+        int64_t slot = render_slot(ctx, j, o.iterations, 1);
+        int stopped = 0, partial = 0;
+        if (slot >= 0) {
+            int i = (int)slot;
+            for (; at < i; at++)
+                progressive_advance(&sched);
+            base.h_ns = sched.T;
+            stopped = render_should_stop(ctx);
+            if (!stopped && !(stopped = partial = render_pass(&base, ctx, i * o.spp_per_iteration,
+                                                              (i + 1) * o.spp_per_iteration, &prog, &done))) {
+                film->units_done++;
+                render_iteration_done(ctx, film, i + 1);
+            }
+        }
+        stop = render_round_end(ctx, film, stopped, partial, &st);
     }
     progress_end(&prog, done);
-    film_setting_number(film, "iterations_done", finished);
-    film->stopped = stop;
-    return PTPB_OK;
+    film_setting_number(film, "iterations_done", (double)film->units_done);
+    return st;
 }
 
 const struct integrator_desc integrator_ptpt = {

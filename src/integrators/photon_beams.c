@@ -379,39 +379,59 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
                        set->surface_smooth, set->time_bandwidth, set->tkernel, set->kernel, set->surface,
                        set->footprint_exact, set->long_beams, film->unwarp, s->integrator.max_bounces,
                        s->integrator.rr_depth, INFINITY, 0, 0, 0, NULL, set->surface_photons};
+    film->has_schedule = 1;
+    film->schedule[0] = set->radius;
+    film->schedule[1] = set->time_bandwidth;
+    film->schedule[2] = set->alpha;
+    film->schedule[3] = set->progressive ? beta_r : 0.0;
+    film->schedule[4] = set->progressive ? beta_t : 0.0;
+    if ((st = render_units_begin(ctx, film, set->iterations, "iterations")) != PTPB_OK)
+        goto out;
+    /* Iterations ctx->start_unit .. in rounds over the ranks (ptpb_work): iteration it is
+     * the photons of (seed, it), the camera samples [it spp, (it + 1) spp) and the
+     * schedule's R_it, T_it, reached by advancing it from iteration 1 as always. */
     struct progress prog;
-    progress_begin(&prog, set->iterations, "iterations", ctx->progress);
+    int64_t rounds = render_rounds(ctx, set->iterations, 1), at = 0;
+    progress_begin(&prog, (double)rounds, "iterations", ctx->progress);
     int stop = 0, done = 0;
-    for (int it = 0; it < set->iterations && !stop && st == PTPB_OK; it++) {
-        if (render_should_stop(ctx)) {
-            stop = 1;
-            break;
+    for (int64_t j = 0; j < rounds && !stop; j++) {
+        int64_t slot = render_slot(ctx, j, set->iterations, 1);
+        int stopped = 0, partial = 0;
+        if (slot >= 0 && render_should_stop(ctx))
+            stopped = 1;
+        else if (slot >= 0) {
+            int it = (int)slot;
+            for (; set->progressive && at < it; at++) {
+                progressive_advance(&sched);
+                progressive_advance(&sched_s);
+            }
+            if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
+                break;
+            time_window_set_bandwidth(&win, sched.T);
+            if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads,
+                                           time_window_span, &win)) != PTPB_OK)
+                break;
+            if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
+                break;
+            base.R = sched.R;
+            base.R_s = sched_s.R;
+            base.T = sched.T;
+            base.camera_opl_max = film->unwarp || !cut_chords ? INFINITY : win.camera_opl_hi;
+            base.short_rays = set->short_rays;
+            /* a stop inside the pass leaves part of this iteration in the film */
+            stopped = partial = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
+            if (!stopped) {
+                film->units_done++;
+                render_iteration_done(ctx, film, it + 1);
+                done++;
+            }
         }
-        if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
-            break;
-        time_window_set_bandwidth(&win, sched.T);
-        if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads, time_window_span,
-                                       &win)) != PTPB_OK)
-            break;
-        if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
-            break;
-        base.R = sched.R;
-        base.R_s = sched_s.R;
-        base.T = sched.T;
-        base.camera_opl_max = film->unwarp || !cut_chords ? INFINITY : win.camera_opl_hi;
-        base.short_rays = set->short_rays;
-        stop = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
-        if (!stop) /* complete iterations (a stop may leave part of one more in the film) */
-            render_iteration_done(ctx, film, done = it + 1);
-        if (set->progressive) {
-            progressive_advance(&sched);
-            progressive_advance(&sched_s);
-        }
+        stop = render_round_end(ctx, film, stopped, partial, &st);
         progress_update(&prog, done);
     }
     progress_end(&prog, done);
-    film_setting_number(film, "iterations_done", done);
-    film->stopped = stop;
+    film_setting_number(film, "iterations_done", (double)film->units_done);
+out:
     beam_bvh_fini(&bvh);
     photon_grid_fini(&grid);
     photon_tracer_fini(&pt);

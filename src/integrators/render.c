@@ -3,6 +3,7 @@
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -41,6 +42,7 @@ void ptpb_render_options_default(ptpb_render_options *o)
     o->on_iteration = NULL;
     o->user = NULL;
     o->on_progress = NULL;
+    o->work = NULL;
 }
 
 void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration)
@@ -64,7 +66,7 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
     double bytes = (double)film_bytes(s->camera.width, s->camera.height, bins);
     double limit = o->memory_limit_bytes > 0 ? o->memory_limit_bytes : default_memory_limit();
     if (!o->quiet)
-        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB float32: %.1f MiB\n", s->camera.width,
+        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", s->camera.width,
                 s->camera.height, bins, bytes / 1048576.0);
     if (bytes > limit)
         return error_set(PTPB_ERR_MEMORY,
@@ -73,6 +75,8 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
                          s->path, s->camera.width, s->camera.height, bins, bytes / 1048576.0, limit / 1048576.0);
     return PTPB_OK;
 }
+
+static ptpb_status film_start_from(struct ptpb_film *f, const struct ptpb_film *base, const char *scene);
 
 ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, struct ptpb_film **out)
 {
@@ -106,6 +110,15 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     ctx.user = opts->user;
     ctx.on_progress = opts->on_progress;
     ctx.deadline = s->renderer.timeout_s > 0 ? start + s->renderer.timeout_s : 0;
+    const ptpb_work *work = opts->work;
+    ctx.work = work;
+    ctx.rank = work ? work->rank : 0;
+    ctx.ranks = work && work->ranks > 0 ? work->ranks : 1;
+    ctx.start_unit = work && work->start > 0 ? work->start : 0;
+    if (work && work->base && (st = film_start_from(film, work->base, s->path)) != PTPB_OK) {
+        ptpb_film_destroy(film);
+        return st;
+    }
     film->seed = ctx.seed;
     film->threads = ctx.threads;
     rendering = &ctx;
@@ -113,7 +126,7 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     rendering = NULL;
     /* an early stop: Ctrl-C (the interrupt flag) is an interruption; else it was the
      * deadline, renderer.timeout, which ends an equal-time render normally */
-    if (film->stopped) {
+    if (film->stopped && !film->interrupted && !film->timed_out) {
         film->interrupted = ctx.interrupt && *ctx.interrupt;
         film->timed_out = !film->interrupted;
     }
@@ -122,9 +135,79 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         ptpb_film_destroy(film);
         return st;
     }
-    film_finish(film);
+    if (!work)
+        film_finish(film);
     *out = film;
     return PTPB_OK;
+}
+
+/* The sums of a checkpoint's film (ptpb_work.base) as the start of this one. */
+static ptpb_status film_start_from(struct ptpb_film *f, const struct ptpb_film *base, const char *scene)
+{
+    if (base->width != f->width || base->height != f->height || base->bins != f->bins || base->finished)
+        return error_set(PTPB_ERR_ARGUMENT, "%s: the film to resume from is %d x %d x %d bins%s, this render's %d x %d x %d",
+                         scene, base->width, base->height, base->bins, base->finished ? " (finished)" : "",
+                         f->width, f->height, f->bins);
+    size_t px = (size_t)f->width * f->height;
+    memcpy(f->sums, base->sums, px * (size_t)f->bins * 3 * sizeof(double));
+    memcpy(f->steady, base->steady, px * 3 * sizeof(double));
+    memcpy(f->samples, base->samples, px * sizeof(uint32_t));
+    f->units_done = base->units_done;
+    return PTPB_OK;
+}
+
+/* ---------------------------------------------------------------- work units in rounds */
+
+ptpb_status render_units_begin(const struct render_context *ctx, struct ptpb_film *film, int64_t end,
+                               const char *units)
+{
+    film->units = units;
+    if (ctx->start_unit > end)
+        return error_set(PTPB_ERR_ARGUMENT,
+                         "the checkpoint holds %lld %s, more than this render's %lld (raise %s to continue it)",
+                         (long long)ctx->start_unit, units, (long long)end,
+                         strcmp(units, "iterations") == 0 ? "integrator.iterations" : "renderer.spp");
+    return PTPB_OK;
+}
+
+int64_t render_rounds(const struct render_context *ctx, int64_t end, int64_t per_slot)
+{
+    int64_t left = end - ctx->start_unit, per_round = per_slot * ctx->ranks;
+    return left > 0 ? (left + per_round - 1) / per_round : 0;
+}
+
+int64_t render_slot(const struct render_context *ctx, int64_t j, int64_t end, int64_t per_slot)
+{
+    int64_t u = ctx->start_unit + (j * ctx->ranks + ctx->rank) * per_slot;
+    return u < end ? u : -1;
+}
+
+int render_round_end(const struct render_context *ctx, struct ptpb_film *film, int stopped, int partial,
+                     ptpb_status *st)
+{
+    int flags = 0;
+    if (stopped)
+        flags |= ctx->interrupt && *ctx->interrupt ? PTPB_SYNC_INTERRUPT : PTPB_SYNC_TIMEOUT;
+    if (partial)
+        flags |= PTPB_SYNC_PARTIAL;
+    const ptpb_work *w = ctx->work;
+    int agreed = w && w->sync ? w->sync(w->user, flags) : flags;
+    film->partial = (agreed & PTPB_SYNC_PARTIAL) != 0;
+    /* every rank sees the same agreed flags, so all or none write (a checkpoint of a film
+     * with part of a unit in it could not be continued: none) */
+    if ((agreed & PTPB_SYNC_CHECKPOINT) && !film->partial && w && w->checkpoint) {
+        ptpb_status c = w->checkpoint(w->user, film);
+        if (c != PTPB_OK) {
+            *st = c;
+            return 1;
+        }
+    }
+    if (!(agreed & (PTPB_SYNC_INTERRUPT | PTPB_SYNC_TIMEOUT)))
+        return 0;
+    film->stopped = 1;
+    film->interrupted = (agreed & PTPB_SYNC_INTERRUPT) != 0;
+    film->timed_out = !film->interrupted;
+    return 1;
 }
 
 #define TILE 8
