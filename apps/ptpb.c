@@ -700,7 +700,7 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
     ptpb_status st = ptpb_render(scene, &ro, &film);
     ptpb_film_destroy(base);
     if (st != PTPB_OK) {
-        library_error(NULL);
+        library_error(c->resume ? job.path : NULL);
         if (par_size() > 1)
             par_abort(render_status_exit(st));
         return render_status_exit(st);
