@@ -7,6 +7,7 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifdef PTPB_HAVE_MPI
 #include <mpi.h>
@@ -43,11 +44,23 @@ void par_abort(int code)
     exit(code);
 }
 
+/* Waits by polling every 0.2 ms rather than in MPI_Allreduce, whose busy wait would take
+ * a core from the ranks still rendering when they are more than the cores
+ * (--oversubscribe) or share them with other jobs. */
 int par_or(int flags)
 {
-    int all = flags;
-    if (active && ranks > 1)
-        MPI_Allreduce(&flags, &all, 1, MPI_INT, MPI_BOR, MPI_COMM_WORLD);
+    int all = flags, done = 0;
+    if (!active || ranks == 1)
+        return all;
+    MPI_Request req;
+    MPI_Iallreduce(&flags, &all, 1, MPI_INT, MPI_BOR, MPI_COMM_WORLD, &req);
+    for (;;) {
+        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+        if (done)
+            break;
+        struct timespec ts = {0, 200000};
+        nanosleep(&ts, NULL);
+    }
     return all;
 }
 

@@ -532,6 +532,9 @@ static int count_frames(const char *dir)
     return n;
 }
 
+static double reduce_seconds; /* the final reduction of the ranks' films */
+static double now_seconds(void);
+
 static void print_summary(const struct cli *c, const ptpb_film *film)
 {
     int w, h, t;
@@ -543,6 +546,8 @@ static void print_summary(const struct cli *c, const ptpb_film *film)
     printf(", %s/meta.json\n", c->out_dir);
     printf("render time %.2f s, %llu samples per pixel\n", ptpb_film_wall_seconds(film),
            (unsigned long long)ptpb_film_samples(film));
+    if (par_size() > 1)
+        printf("%d ranks; the film reduced into rank 0 in %.3f s\n", par_size(), reduce_seconds);
 }
 
 static void render_options(const struct cli *c, ptpb_render_options *ro)
@@ -613,6 +618,15 @@ static double now_seconds(void)
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
+/* par_reduce_film, its time kept for the summary */
+static ptpb_status timed_reduce(ptpb_film *film)
+{
+    double t0 = now_seconds();
+    ptpb_status st = par_reduce_film(film);
+    reduce_seconds = now_seconds() - t0;
+    return st;
+}
+
 /* After every round: rank 0 asks for a checkpoint every --checkpoint-every seconds. */
 static int job_sync(void *user, int flags)
 {
@@ -627,7 +641,7 @@ static ptpb_status write_checkpoint(struct job *j, ptpb_film *film)
 {
     ptpb_error_clear();
     int64_t units = par_sum_i64(ptpb_film_units_done(film));
-    ptpb_status st = par_reduce_film(film);
+    ptpb_status st = timed_reduce(film);
     if (st == PTPB_OK && par_rank() == 0) {
         ptpb_film_set_units_done(film, units);
         st = ptpb_checkpoint_write(film, j->scene, j->path);
@@ -709,7 +723,7 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
      * a stop inside a unit left part of one in it) and the outputs */
     if (c->no_checkpoint || ptpb_film_partial(film)) {
         int64_t units = par_sum_i64(ptpb_film_units_done(film));
-        if (par_reduce_film(film) == PTPB_OK && par_rank() == 0)
+        if (timed_reduce(film) == PTPB_OK && par_rank() == 0)
             ptpb_film_set_units_done(film, units);
     } else if (write_checkpoint(&job, film) != PTPB_OK) {
         rc = 1;
