@@ -664,12 +664,13 @@ static ptpb_status job_checkpoint(void *user, const ptpb_film *film)
         j->last_s = now_seconds();
         return st;
     }
+    /* rank 0 sums into a copy (its film goes on rendering); the others only send theirs */
     ptpb_film *sum = NULL;
-    if (ptpb_film_clone(film, &sum) != PTPB_OK) {
+    if (par_rank() == 0 && ptpb_film_clone(film, &sum) != PTPB_OK) {
         library_error(NULL);
         par_abort(1);
     }
-    ptpb_status st = write_checkpoint(j, sum);
+    ptpb_status st = write_checkpoint(j, sum ? sum : (ptpb_film *)film);
     ptpb_film_destroy(sum);
     return st;
 }

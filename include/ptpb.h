@@ -165,8 +165,9 @@ ptpb_status ptpb_meta_json(const ptpb_film *film, const ptpb_scene *scene, const
 struct ptpb_work {
     int rank, ranks;        /* this process renders share `rank` of `ranks` (0 of 1: all) */
     int64_t start;          /* units already done (ptpb_film_units_done of a checkpoint) */
-    const ptpb_film *base;  /* NULL, or a checkpoint's film (ptpb_checkpoint_read) whose sums
-                             * this process starts from: give it to one rank only */
+    ptpb_film *base;        /* NULL, or a checkpoint's film (ptpb_checkpoint_read) whose sums
+                             * this process starts from (give it to one rank only): they are
+                             * moved into the render's film, base keeps none (destroy it) */
     /* Called on every rank after every round with this rank's PTPB_SYNC_* flags; returns
      * the flags agreed by all ranks (their OR, plus PTPB_SYNC_CHECKPOINT when one is due).
      * NULL: the flags are this rank's. */

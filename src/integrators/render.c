@@ -3,6 +3,7 @@
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
@@ -76,7 +77,7 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
     return PTPB_OK;
 }
 
-static ptpb_status film_start_from(struct ptpb_film *f, const struct ptpb_film *base, const char *scene);
+static ptpb_status film_start_from(struct ptpb_film *f, struct ptpb_film *base, const char *scene);
 
 ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, struct ptpb_film **out)
 {
@@ -141,17 +142,24 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     return PTPB_OK;
 }
 
-/* The sums of a checkpoint's film (ptpb_work.base) as the start of this one. */
-static ptpb_status film_start_from(struct ptpb_film *f, const struct ptpb_film *base, const char *scene)
+/* The sums of a checkpoint's film (ptpb_work.base) moved in as the start of this one
+ * (this film's own arrays, zero pages never touched, are freed). */
+static ptpb_status film_start_from(struct ptpb_film *f, struct ptpb_film *base, const char *scene)
 {
-    if (base->width != f->width || base->height != f->height || base->bins != f->bins || base->finished)
+    if (base->width != f->width || base->height != f->height || base->bins != f->bins || base->finished ||
+        !base->sums)
         return error_set(PTPB_ERR_ARGUMENT, "%s: the film to resume from is %d x %d x %d bins%s, this render's %d x %d x %d",
                          scene, base->width, base->height, base->bins, base->finished ? " (finished)" : "",
                          f->width, f->height, f->bins);
-    size_t px = (size_t)f->width * f->height;
-    memcpy(f->sums, base->sums, px * (size_t)f->bins * 3 * sizeof(double));
-    memcpy(f->steady, base->steady, px * 3 * sizeof(double));
-    memcpy(f->samples, base->samples, px * sizeof(uint32_t));
+    free(f->sums);
+    free(f->steady);
+    free(f->samples);
+    f->sums = base->sums;
+    f->steady = base->steady;
+    f->samples = base->samples;
+    base->sums = NULL;
+    base->steady = NULL;
+    base->samples = NULL;
     f->units_done = base->units_done;
     return PTPB_OK;
 }
