@@ -69,6 +69,8 @@ static const char usage_render[] =
     "                        bin NNNN divided by the bin width: mean radiance over the bin\n"
     "                        (W sr^-1 m^-2); all PNG frames share one exposure\n"
     "  meta.json             units, time axis, statistics and the effective scene settings\n"
+    "  checkpoint            what --resume continues: the film's double sums, the iterations\n"
+    "                        (samples) done, the seed and a fingerprint of the scene\n"
     "Every file is written under a temporary name and renamed, meta.json last.\n"
     "\n"
     "options:\n"

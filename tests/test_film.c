@@ -56,7 +56,8 @@ int main(void)
     /* division by the samples */
     f->samples[2 * 4 + 1] = 2;
     film_finish(f);
-    CHECK_NEAR(film_pixel_bins(f, 1, 2)[3 * 30 + 1], 1.0, 0);
+    CHECK(f->sums == NULL && f->data != NULL); /* float32 over the sums' memory */
+    CHECK_NEAR(f->data[((size_t)2 * 4 + 1) * f->bins * 3 + 3 * 30 + 1], 1.0, 0);
     CHECK_NEAR(f->steady[3 * (2 * 4 + 1) + 2], (3.0 + 1 + 1) / 2, 0);
     ptpb_film_destroy(f);
 

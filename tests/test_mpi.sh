@@ -87,13 +87,19 @@ mpi 2 render $scene -o "$tmp/half" "${common[@]}" "${ppb[@]}" --resume --set 'ca
 n=$(grep -c 'another film shape' "$tmp/mpi.stderr")
 [ "$n" = 1 ] && ok || bad "-np 2 refusal printed $n times: $err"
 
-# renderer.timeout with periodic checkpoints under 2 ranks, resumed by one process
-long=("${ppb[@]}" --set integrator.iterations=30 --set integrator.photons_per_iteration=10000)
-expect_rc 0 render $scene -o "$tmp/long.1" "${common[@]}" "${long[@]}"
-expect_mpi 0 2 render $scene -o "$tmp/long.2" "${common[@]}" "${long[@]}" --set renderer.timeout=1.5 \
-    --checkpoint-every 0.01
+# renderer.timeout with periodic checkpoints under 2 ranks (K iterations at the last
+# round's end), resumed up to K + 3 by one process
+expect_mpi 0 2 render $scene -o "$tmp/long.2" "${common[@]}" "${ppb[@]}" --set integrator.iterations=100000 \
+    --set renderer.timeout=3 --checkpoint-every 0.01
 [ -s "$tmp/long.2/checkpoint" ] && ok || bad "-np 2 with --checkpoint-every wrote no checkpoint"
-expect_rc 0 render $scene -o "$tmp/long.2" "${common[@]}" "${long[@]}" --resume
+k=$($py -c "
+import json, struct, sys
+b = open(sys.argv[1], 'rb').read()
+n = struct.unpack('<Q', b[8:16])[0]
+print(int(json.loads(b[16:16 + n - 1])['units_done']))" "$tmp/long.2/checkpoint" 2>/dev/null || echo -1)
+[ "$k" -ge 2 ] && ok || bad "-np 2 checkpoint at a timeout holds $k iterations"
+expect_rc 0 render $scene -o "$tmp/long.1" "${common[@]}" "${ppb[@]}" --set integrator.iterations=$((k + 3))
+expect_rc 0 render $scene -o "$tmp/long.2" "${common[@]}" "${ppb[@]}" --set integrator.iterations=$((k + 3)) --resume
 same "$tmp/long.1" "$tmp/long.2" 1e-5 && ok || bad "checkpoint of 2 ranks at a timeout, resumed by 1, differs"
 
 # Ctrl-C at mpirun (it signals every rank) and kill -USR1 (forwarded): a partial result,

@@ -38,6 +38,15 @@ units_done() {
     $py -c "import json,sys; m=json.load(open(sys.argv[1]))['method_settings']; print(int(m.get('iterations_done', m.get('spp_done', -1))))" "$1/meta.json"
 }
 
+# checkpoint_units FILE: units_done in a checkpoint's JSON header (after 8 + 8 bytes)
+checkpoint_units() {
+    $py -c "
+import json, struct, sys
+b = open(sys.argv[1], 'rb').read()
+n = struct.unpack('<Q', b[8:16])[0]
+print(int(json.loads(b[16:16 + n - 1])['units_done']))" "$1" 2>/dev/null || echo -1
+}
+
 scene=scenes/cornell_fog.json
 common=(--set 'camera.resolution=[16,12]' --threads 2 --no-progress --quiet)
 methods=(transient_path_tracer ptpt progressive_photon_beams)
@@ -70,16 +79,19 @@ for m in "${methods[@]}"; do
     same "$tmp/$m.full" "$tmp/$m.half" 1e-6 && ok || bad "$m: resuming a finished render changed it"
 done
 
-# renderer.timeout stops inside a unit: the checkpoint of the last round end is resumed
+# renderer.timeout stops the render (inside a unit, or at a round's end): DIR/checkpoint
+# holds the K iterations of the last round's end (--checkpoint-every); resumed up to
+# K + 3 it equals the render of K + 3 (K depends on the machine's speed, the result not)
 m=progressive_photon_beams
-args=("${common[@]}" --set "integrator=$(integrator $m)" --set integrator.photons_per_iteration=20000)
-expect_rc 0 render $scene -o "$tmp/long.full" "${args[@]}" --set integrator.iterations=40
-expect_rc 0 render $scene -o "$tmp/long.part" "${args[@]}" --set integrator.iterations=40 \
-    --set renderer.timeout=1.5 --checkpoint-every 0.01
+args=("${common[@]}" --set "integrator=$(integrator $m)")
+expect_rc 0 render $scene -o "$tmp/long.part" "${args[@]}" --set integrator.iterations=100000 \
+    --set renderer.timeout=3 --checkpoint-every 0.01
 [ -s "$tmp/long.part/checkpoint" ] && ok || bad "timeout: no periodic checkpoint"
-done_part=$(units_done "$tmp/long.part")
-[ "$done_part" -lt 40 ] && ok || bad "timeout: the render was not cut short ($done_part iterations; slower machine?)"
-expect_rc 0 render $scene -o "$tmp/long.part" "${args[@]}" --set integrator.iterations=40 --resume
+k=$(checkpoint_units "$tmp/long.part/checkpoint")
+[ "$k" -ge 1 ] && ok || bad "timeout: the checkpoint holds $k iterations"
+[ "$(units_done "$tmp/long.part")" -lt 100000 ] && ok || bad "timeout: the render was not cut short"
+expect_rc 0 render $scene -o "$tmp/long.full" "${args[@]}" --set integrator.iterations=$((k + 3))
+expect_rc 0 render $scene -o "$tmp/long.part" "${args[@]}" --set integrator.iterations=$((k + 3)) --resume
 same "$tmp/long.full" "$tmp/long.part" 1e-6 && ok || bad "timeout: resumed render differs from the full one"
 
 # refusals: exit 2, one message naming what differs
