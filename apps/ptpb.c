@@ -717,8 +717,11 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
     ptpb_status st = ptpb_render(scene, &ro, &film);
     ptpb_film_destroy(base);
     if (st != PTPB_OK) {
-        library_error(c->resume ? job.path : NULL);
-        if (par_size() > 1)
+        /* a refused resume fails alike on every rank: rank 0 says it; other failures may
+         * be one rank's own (memory): it says it and the job ends */
+        if (par_rank() == 0 || st != PTPB_ERR_ARGUMENT)
+            library_error(c->resume ? job.path : NULL);
+        if (par_size() > 1 && st != PTPB_ERR_ARGUMENT)
             par_abort(render_status_exit(st));
         return render_status_exit(st);
     }
@@ -734,7 +737,9 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
     if (par_rank() == 0) {
         ptpb_film_finish(film);
         if (ptpb_film_partial(film) && !c->no_checkpoint && !c->quiet)
-            fprintf(stderr, "ptpb: stopped inside a work unit: %s stays the last one written at the end of a round\n",
+            fprintf(stderr, access(job.path, F_OK) == 0
+                                ? "ptpb: stopped inside a work unit: %s is the one of the last round's end\n"
+                                : "ptpb: stopped inside a work unit: no checkpoint written (%s)\n",
                     job.path);
         int wrc = write_outputs(c, film, scene, cmdline);
         rc = rc ? rc : wrc;
