@@ -23,11 +23,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "ptpb.h"
 
 #include "commands.h"
+#include "parallel.h"
 
 #define EXIT_USAGE 2
 #define EXIT_INTERRUPTED 130
@@ -71,6 +73,8 @@ static const char usage_render[] =
     "                        bin NNNN divided by the bin width: mean radiance over the bin\n"
     "                        (W sr^-1 m^-2); all PNG frames share one exposure\n"
     "  meta.json             units, time axis, statistics and the effective scene settings\n"
+    "  checkpoint            what --resume continues: the film's double sums, the iterations\n"
+    "                        (samples) done, the seed and a fingerprint of the scene\n"
     "Every file is written under an exclusive temporary name and renamed; meta.json is\n"
     "removed first and written last, so its presence means the render is complete. DIR\n"
     "is checked and locked before the render starts: a second render into it fails at once.\n"
@@ -91,6 +95,12 @@ static const char usage_render[] =
     "                        0 = no frames)\n"
     "  --memory-limit GIB    refuse a film larger than GIB GiB (gibibytes, 2^30 bytes),\n"
     "                        GIB > 0 (default: half of the physical memory)\n"
+    "  --checkpoint-every S  also write DIR/checkpoint every S seconds (S > 0; it is always\n"
+    "                        written at the end)\n"
+    "  --no-checkpoint       do not write DIR/checkpoint\n"
+    "  --resume              continue the render in DIR/checkpoint (same scene, film, method\n"
+    "                        and seed; integrator.iterations or renderer.spp may be raised)\n"
+    "                        up to the scene's iterations or spp\n"
     "  --no-progress         no progress bar (it is shown only when stderr is a terminal)\n"
     "  --allow-outside       let the scene read files (meshes) by absolute paths or outside\n"
     "                        its directory (default: relative paths inside it only)\n"
@@ -100,7 +110,12 @@ static const char usage_render[] =
     "Ctrl-C (or SIGTERM) stops after the current pass and writes what was rendered\n"
     "(meta.json marks it \"interrupted\"); a second one quits at once (exit 130).\n"
     "Exit status: 0 done, 1 render or output failure (also DIR not writable or locked),\n"
-    "2 bad option or scene.\n";
+    "2 bad option or scene.\n"
+    "\n"
+    "MPI: 'mpirun -np N ptpb render ...' (a build with MPI) shares the iterations (the path\n"
+    "tracer: the samples) between N ranks and reduces the film; rank 0 writes DIR and shows\n"
+    "the progress. As root add --allow-run-as-root; more ranks than cores: --oversubscribe.\n"
+    "Ctrl-C: give mpirun time to let the ranks write (--mca odls_base_sigkill_timeout 30).\n";
 
 static const char usage_info[] =
     "usage: ptpb info SCENE.json [options]\n"
@@ -126,6 +141,8 @@ static int usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)
 /* One line "ptpb: CMD: message", then where to find the usage; returns exit code 2. */
 static int usage_error(const char *fmt, ...)
 {
+    if (par_rank() > 0) /* every rank sees the same arguments: rank 0 says it */
+        return EXIT_USAGE;
     fprintf(stderr, "ptpb: ");
     if (command)
         fprintf(stderr, "%s: ", command);
@@ -147,6 +164,8 @@ static void library_error(const char *file)
     const char *msg = ptpb_error_message();
     if (!*msg)
         msg = "unknown error";
+    if (par_rank() > 0)
+        fprintf(stderr, "ptpb: rank %d: ", par_rank());
     if (file && !strstr(msg, file))
         fprintf(stderr, "ptpb: %s: %s\n", file, msg);
     else
@@ -211,6 +230,8 @@ struct cli {
     int auto_exposure;
     int frames_every;
     double memory_gib;
+    double checkpoint_every; /* seconds; 0 = only at the end */
+    int no_checkpoint, resume;
     int no_progress, quiet, help;
     int allow_outside;
 };
@@ -292,6 +313,13 @@ static int take_memory(struct cli *c, const char *v)
     return 0;
 }
 
+static int take_seconds(struct cli *c, const char *v)
+{
+    if (!parse_double(v, &c->checkpoint_every) || c->checkpoint_every <= 0.0)
+        return usage_error("%s: expected a positive number of seconds, got '%s'", "--checkpoint-every", v);
+    return 0;
+}
+
 static int take_output(struct cli *c, const char *v)
 {
     if (!*v)
@@ -314,9 +342,9 @@ static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
 {
     const char *arg = sc->argv[sc->i], *v;
     static const char *const names[] = {"--output", "--set", "--threads", "--seed", "--exposure",
-                                        "--frames-every", "--memory-limit"};
+                                        "--frames-every", "--memory-limit", "--checkpoint-every"};
     int k = -1;
-    for (int j = 0; j < 7 && k < 0; j++)
+    for (int j = 0; j < 8 && k < 0; j++)
         if (is_option(arg, names[j], j == 0 ? "-o" : NULL))
             k = j;
     *handled = k >= 0;
@@ -331,7 +359,8 @@ static int render_value_option(struct scanner *sc, struct cli *c, int *handled)
     case 3: return take_seed(c, v);
     case 4: return take_exposure(c, v);
     case 5: return take_int("--frames-every", v, 0, &c->frames_every);
-    default: return take_memory(c, v);
+    case 6: return take_memory(c, v);
+    default: return take_seconds(c, v);
     }
 }
 
@@ -342,6 +371,10 @@ static int render_flag_option(const char *arg, struct cli *c, int *handled)
         return flag(arg, &c->help, 1);
     if (is_option(arg, "--no-auto-exposure", NULL))
         return flag(arg, &c->auto_exposure, 0);
+    if (is_option(arg, "--resume", NULL))
+        return flag(arg, &c->resume, 1);
+    if (is_option(arg, "--no-checkpoint", NULL))
+        return flag(arg, &c->no_checkpoint, 1);
     if (is_option(arg, "--no-progress", NULL))
         return flag(arg, &c->no_progress, 1);
     if (is_option(arg, "--quiet", "-q"))
@@ -414,6 +447,8 @@ static int parse_args(int argc, char **argv, int first, struct cli *c, int rende
         return usage_error("missing SCENE.json");
     if (render && !c->out_dir)
         return usage_error("missing output directory: give -o DIR");
+    if (c->no_checkpoint && c->checkpoint_every > 0)
+        return usage_error("--no-checkpoint: cannot be combined with --checkpoint-every");
     return 0;
 }
 
@@ -421,24 +456,36 @@ static int parse_args(int argc, char **argv, int first, struct cli *c, int rende
 /* Ctrl-C and SIGTERM */
 
 static volatile int interrupt_flag;
+static volatile sig_atomic_t first_signal_s; /* monotonic seconds of the first signal */
 
 /* The first SIGINT or SIGTERM asks the render to stop after the current pass (the
  * partial result is written, exit 0); a second one of either exits at once (130),
- * leaving no meta.json (the next render into the directory removes the temporaries). */
+ * leaving no meta.json (the next render into the directory removes the temporaries).
+ * Under mpirun one Ctrl-C can arrive twice (SIGINT from the terminal, SIGTERM from
+ * mpirun): a second signal within 2 s of the first is the same stop, not a quit. */
 static void on_stop_signal(int sig)
 {
     static const char first_int[] = "\nptpb: interrupted; finishing the current pass and writing what was "
                                     "rendered (Ctrl-C again to quit)\n";
     static const char first_term[] = "\nptpb: terminated (SIGTERM); finishing the current pass and writing what "
                                      "was rendered (a second signal quits)\n";
-    if (interrupt_flag)
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    if (interrupt_flag && !(par_size() > 1 && ts.tv_sec - first_signal_s < 2))
         _exit(EXIT_INTERRUPTED);
+    if (interrupt_flag)
+        return;
     interrupt_flag = 1;
-    ssize_t n = sig == SIGTERM ? write(STDERR_FILENO, first_term, sizeof first_term - 1)
-                               : write(STDERR_FILENO, first_int, sizeof first_int - 1);
-    (void)n;
+    first_signal_s = (sig_atomic_t)ts.tv_sec;
+    if (par_rank() == 0) {
+        ssize_t n = sig == SIGTERM ? write(STDERR_FILENO, first_term, sizeof first_term - 1)
+                                   : write(STDERR_FILENO, first_int, sizeof first_int - 1);
+        (void)n;
+    }
 }
 
+/* SIGINT and SIGTERM; in an MPI job also SIGUSR1 (which mpirun forwards: `kill -USR1
+ * MPIRUN_PID` stops the job and keeps the result). */
 static void install_stop_signals(void)
 {
     struct sigaction sa;
@@ -449,6 +496,8 @@ static void install_stop_signals(void)
     sigaddset(&sa.sa_mask, SIGTERM);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    if (par_size() > 1)
+        sigaction(SIGUSR1, &sa, NULL);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -508,13 +557,17 @@ static int load_scene(const struct cli *c, ptpb_scene **scene)
     ptpb_error_clear();
     ptpb_load_options lo;
     ptpb_load_options_default(&lo);
+    FILE *warn = par_rank() > 0 ? fopen("/dev/null", "w") : NULL; /* rank 0 warns */
     lo.overrides = c->sets;
     lo.n_overrides = c->n_sets;
-    lo.warn_stream = stderr;
+    lo.warn_stream = warn ? warn : stderr;
     lo.allow_outside = c->allow_outside;
     ptpb_status st = ptpb_scene_load_with(c->scene, NULL, &lo, scene);
+    if (warn)
+        fclose(warn);
     if (st != PTPB_OK) {
-        library_error(c->scene);
+        if (par_rank() == 0)
+            library_error(c->scene);
         return load_status_exit(st, c->scene);
     }
     return 0;
@@ -537,6 +590,9 @@ static int count_frames(const char *dir)
     return n;
 }
 
+static double reduce_seconds; /* the final reduction of the ranks' films */
+static double now_seconds(void);
+
 static void print_summary(const struct cli *c, const ptpb_film *film)
 {
     int w, h, t;
@@ -552,6 +608,8 @@ static void print_summary(const struct cli *c, const ptpb_film *film)
     printf(", %s/meta.json\n", c->out_dir);
     printf("render time %.2f s, %llu samples per pixel\n", ptpb_film_wall_seconds(film),
            (unsigned long long)ptpb_film_samples(film));
+    if (par_size() > 1)
+        printf("%d ranks; the film reduced into rank 0 in %.3f s\n", par_size(), reduce_seconds);
 }
 
 static void render_options(const struct cli *c, ptpb_render_options *ro)
@@ -565,9 +623,9 @@ static void render_options(const struct cli *c, ptpb_render_options *ro)
     }
     if (c->memory_gib > 0.0)
         ro->memory_limit_bytes = c->memory_gib * GIB;
-    ro->progress = isatty(STDERR_FILENO) && !c->no_progress;
+    ro->progress = isatty(STDERR_FILENO) && !c->no_progress && par_rank() == 0;
     ro->interrupt = &interrupt_flag;
-    ro->quiet = c->quiet;
+    ro->quiet = c->quiet || par_rank() > 0;
 }
 
 static int render_status_exit(ptpb_status st)
@@ -607,28 +665,161 @@ static int write_outputs(const struct cli *c, ptpb_output_dir *dir, const ptpb_f
     return 0;
 }
 
-/* The output directory is created, checked and locked before the render starts, and
- * stays locked until the outputs are written (or the process ends). */
+/* ---- ptpb_work for the ranks of this job (parallel.h; one rank without MPI) */
+
+struct job {
+    const struct cli *c;
+    const ptpb_scene *scene;
+    char path[PATH_MAX];   /* DIR/checkpoint */
+    double last_s;         /* when the last checkpoint was written (rank 0's clock) */
+};
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* par_reduce_film, its time kept for the summary */
+static ptpb_status timed_reduce(ptpb_film *film)
+{
+    double t0 = now_seconds();
+    ptpb_status st = par_reduce_film(film);
+    reduce_seconds = now_seconds() - t0;
+    return st;
+}
+
+/* After every round: rank 0 asks for a checkpoint every --checkpoint-every seconds. */
+static int job_sync(void *user, int flags)
+{
+    struct job *j = user;
+    if (par_rank() == 0 && j->c->checkpoint_every > 0 && now_seconds() - j->last_s >= j->c->checkpoint_every)
+        flags |= PTPB_SYNC_CHECKPOINT;
+    return par_or(flags);
+}
+
+/* The sum of every rank's film (and units) into DIR/checkpoint; the same status on every rank. */
+static ptpb_status write_checkpoint(struct job *j, ptpb_film *film)
+{
+    ptpb_error_clear();
+    int64_t units = par_sum_i64(ptpb_film_units_done(film));
+    ptpb_status st = timed_reduce(film);
+    if (st == PTPB_OK && par_rank() == 0) {
+        ptpb_film_set_units_done(film, units);
+        st = ptpb_checkpoint_write(film, j->scene, j->path);
+        if (st != PTPB_OK)
+            library_error(NULL);
+    }
+    j->last_s = now_seconds();
+    return (ptpb_status)par_bcast_i64(st);
+}
+
+/* A periodic checkpoint during the render: reduce into a copy of rank 0's film. */
+static ptpb_status job_checkpoint(void *user, const ptpb_film *film)
+{
+    struct job *j = user;
+    if (par_size() == 1) {
+        ptpb_error_clear();
+        ptpb_status st = ptpb_checkpoint_write(film, j->scene, j->path);
+        if (st != PTPB_OK)
+            library_error(NULL);
+        j->last_s = now_seconds();
+        return st;
+    }
+    /* rank 0 sums into a copy (its film goes on rendering); the others only send theirs */
+    ptpb_film *sum = NULL;
+    if (par_rank() == 0 && ptpb_film_clone(film, &sum) != PTPB_OK) {
+        library_error(NULL);
+        par_abort(1);
+    }
+    ptpb_status st = write_checkpoint(j, sum ? sum : (ptpb_film *)film);
+    ptpb_film_destroy(sum);
+    return st;
+}
+
+/* --resume: rank 0 reads and checks DIR/checkpoint; every rank learns how many units
+ * it holds, or that it was refused (exit 2) or unreadable (exit 1). */
+static int read_resume(struct job *j, ptpb_scene *scene, const ptpb_render_options *ro, ptpb_work *w,
+                       ptpb_film **base)
+{
+    int64_t start = 0, rc = 0;
+    if (par_rank() == 0) {
+        ptpb_error_clear();
+        ptpb_status st = ptpb_checkpoint_read(j->path, scene, ro, base);
+        if (st != PTPB_OK) {
+            library_error(NULL);
+            rc = render_status_exit(st);
+        } else {
+            start = ptpb_film_units_done(*base);
+        }
+    }
+    if ((rc = par_bcast_i64(rc)) != 0)
+        return (int)rc;
+    w->start = par_bcast_i64(start);
+    w->base = *base;
+    return 0;
+}
+
 static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
 {
     ptpb_render_options ro;
     render_options(c, &ro);
     install_stop_signals();
+    /* rank 0 writes DIR: it is created, checked and locked before the render starts, and
+     * stays locked until the outputs are written (or the process ends) */
     ptpb_output_dir *dir = NULL;
     ptpb_error_clear();
-    if (ptpb_output_dir_open(c->out_dir, &dir) != PTPB_OK) {
+    if (par_rank() == 0 && ptpb_output_dir_open(c->out_dir, &dir) != PTPB_OK) {
         library_error(NULL);
+        if (par_size() > 1)
+            par_abort(1);
         return 1;
     }
-    ptpb_film *film = NULL;
+    struct job job = {c, scene, "", now_seconds()};
+    snprintf(job.path, sizeof job.path, "%s/checkpoint", c->out_dir);
+    ptpb_work work = {par_rank(), par_size(), 0, NULL, job_sync, c->no_checkpoint ? NULL : job_checkpoint, &job};
+    ro.work = &work;
+    ptpb_film *film = NULL, *base = NULL;
+    int rc = c->resume ? read_resume(&job, scene, &ro, &work, &base) : 0;
+    if (rc) {
+        ptpb_output_dir_close(dir);
+        return rc;
+    }
     ptpb_error_clear();
     ptpb_status st = ptpb_render(scene, &ro, &film);
-    int rc;
+    ptpb_film_destroy(base);
     if (st != PTPB_OK) {
-        library_error(NULL);
-        rc = render_status_exit(st);
-    } else {
-        rc = write_outputs(c, dir, film, scene, cmdline);
+        /* a refused resume fails alike on every rank: rank 0 says it; other failures may
+         * be one rank's own (memory): it says it and the job ends */
+        if (par_rank() == 0 || st != PTPB_ERR_ARGUMENT)
+            library_error(c->resume ? job.path : NULL);
+        if (par_size() > 1 && st != PTPB_ERR_ARGUMENT)
+            par_abort(render_status_exit(st));
+        ptpb_output_dir_close(dir);
+        return render_status_exit(st);
+    }
+    /* the job's result: every rank's sums into rank 0's film, then the checkpoint (unless
+     * a stop inside a unit left part of one in it) and the outputs */
+    if (c->no_checkpoint || ptpb_film_partial(film)) {
+        int64_t units = par_sum_i64(ptpb_film_units_done(film));
+        if (timed_reduce(film) == PTPB_OK && par_rank() == 0)
+            ptpb_film_set_units_done(film, units);
+    } else if (write_checkpoint(&job, film) != PTPB_OK) {
+        rc = 1;
+    }
+    if (par_rank() == 0) {
+        if (ptpb_film_finish(film) != PTPB_OK) {
+            library_error(NULL);
+            rc = rc ? rc : EXIT_USAGE;
+        }
+        if (ptpb_film_partial(film) && !c->no_checkpoint && !c->quiet)
+            fprintf(stderr, access(job.path, F_OK) == 0
+                                ? "ptpb: stopped inside a work unit: %s is the one of the last round's end\n"
+                                : "ptpb: stopped inside a work unit: no checkpoint written (%s)\n",
+                    job.path);
+        if (!rc) /* never outputs of an overflowed film */
+            rc = write_outputs(c, dir, film, scene, cmdline);
     }
     ptpb_film_destroy(film);
     ptpb_output_dir_close(dir);
@@ -703,13 +894,17 @@ static int cmd_help(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+    if (argc >= 2 && strcmp(argv[1], "render") == 0) {
+        par_init(&argc, &argv);
+        int rc = cmd_render(argc, argv);
+        par_finalize();
+        return rc;
+    }
     if (argc < 2) {
         fputs(usage_main, stderr);
         return EXIT_USAGE;
     }
     const char *cmd = argv[1];
-    if (strcmp(cmd, "render") == 0)
-        return cmd_render(argc, argv);
     if (strcmp(cmd, "info") == 0)
         return cmd_info(argc, argv);
     if (strcmp(cmd, "help") == 0)

@@ -19,7 +19,7 @@
 
 static double bin_sum(struct ptpb_film *f, int px, int py)
 {
-    const float *b = film_pixel_bins(f, px, py);
+    const double *b = film_pixel_bins(f, px, py);
     double s = 0;
     for (int j = 0; j < f->bins; j++)
         s += b[3 * j];

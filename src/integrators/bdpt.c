@@ -698,23 +698,37 @@ static void merge_splats(const struct bdpt *b, int threads, const uint32_t *n0)
         struct ptpb_film *sp = b->splat[k];
         for (size_t i = 0; i < px; i++) {
             double scale = (f->samples[i] - n0[i]) / per_pixel;
-            float *d = f->data + i * per, *src = sp->data + i * per;
+            double *d = f->sums + i * per, *src = sp->sums + i * per;
             for (size_t j = 0; j < per; j++)
-                d[j] += (float)(src[j] * scale);
+                d[j] += src[j] * scale;
             for (int c = 0; c < 3; c++)
                 f->steady[3 * i + c] += sp->steady[3 * i + c] * scale;
         }
-        memset(sp->data, 0, px * per * sizeof *sp->data);
+        memset(sp->sums, 0, px * per * sizeof *sp->sums);
         memset(sp->steady, 0, px * 3 * sizeof *sp->steady);
     }
 }
 
-static int pass_size(int pixels)
+/* One pass of samples for render_spp: the camera samples, then the light-tracing splats
+ * of the pass merged with their weights. */
+struct pass_user {
+    struct bdpt *b;
+    const struct render_context *ctx;
+    struct ptpb_film *film;
+    uint32_t *n0; /* samples per pixel before the pass */
+    int threads;
+};
+
+static int pass_fn(void *user, int s0, int s1, struct progress *prog, double *done)
 {
-    int pass = 4;
-    while ((double)pass * pixels < 65536.0 && pass < (1 << 20))
-        pass *= 2;
-    return pass;
+    struct pass_user *p = user;
+    size_t px = (size_t)p->film->width * p->film->height;
+    memcpy(p->n0, p->film->samples, px * sizeof *p->n0);
+    struct render_context c = *p->ctx;
+    c.threads = p->threads;
+    int stop = render_samples(&c, p->film, s0, s1, trace, p->b, prog, done);
+    merge_splats(p->b, p->threads, p->n0);
+    return stop;
 }
 
 static void release(struct bdpt *b, int threads)
@@ -770,26 +784,11 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     film_setting_string(film, "temporal_kernel", "histogram");
     film_setting_string(film, "medium_vertices", "free_flight");
     film_setting_string(film, "mis", "power");
-    int spp = s->renderer.spp, pass = pass_size(film->width * film->height), stop = 0;
-    struct progress prog;
-    progress_begin(&prog, (double)px * spp, "samples", ctx->progress);
-    double done = 0;
-    for (int s0 = 0, s1; s0 < spp && !stop; s0 = s1) {
-        int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass);
-        s1 = s0 + step < spp ? s0 + step : spp;
-        memcpy(n0, film->samples, px * sizeof *n0);
-        struct render_context c = *ctx;
-        c.threads = threads;
-        stop = render_samples(&c, film, s0, s1, trace, &b, &prog, &done);
-        merge_splats(&b, threads, n0);
-        if (!stop && s1 % 4 == 0)
-            render_iteration_done(ctx, film, s1 / 4);
-    }
-    progress_end(&prog, done);
-    film->stopped = stop;
+    struct pass_user pu = {&b, ctx, film, n0, threads};
+    st = render_spp(ctx, film, s->renderer.spp, pass_fn, &pu);
     release(&b, threads);
     free(n0);
-    return PTPB_OK;
+    return st;
 }
 
 const struct integrator_desc integrator_transient_bdpt = {

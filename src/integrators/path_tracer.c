@@ -363,41 +363,28 @@ static int render_pass(const struct tracer *base, const struct render_context *c
     return render_samples(ctx, base->film, s0, s1, sample, base, prog, done);
 }
 
-/* Largest pass, in samples per pixel: a power of two >= 4, large enough that a pass
- * holds at least 64k samples (a parallel region per pass costs a thread wake-up). Passes
- * double from 4 up to it, so the progressive callbacks fall on 4, 8, 16, ... spp. */
-static int pass_size(int pixels)
+struct pass_user {
+    const struct tracer *base;
+    const struct render_context *ctx;
+};
+
+static int pass_fn(void *user, int s0, int s1, struct progress *prog, double *done)
 {
-    int pass = 4;
-    while ((double)pass * pixels < 65536.0 && pass < (1 << 20))
-        pass *= 2;
-    return pass;
+    const struct pass_user *p = user;
+    return render_pass(p->base, p->ctx, s0, s1, prog, done);
 }
 
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     struct tracer base = {s, film, 0, 0, NULL, film->unwarp, s->integrator.max_bounces, s->integrator.rr_depth,
                           0, TEMPORAL_BOX, 0.0};
-    int spp = s->renderer.spp, pass = pass_size(s->camera.width * s->camera.height), stop = 0;
+    struct pass_user pu = {&base, ctx};
     film_setting_string(film, "method", "transient_path_tracer");
-    film_setting_number(film, "spp", spp);
+    film_setting_number(film, "spp", s->renderer.spp);
     film_setting_number(film, "max_bounces", s->integrator.max_bounces);
     film_setting_number(film, "rr_depth", s->integrator.rr_depth);
     film_setting_string(film, "temporal_kernel", "histogram");
-    struct progress prog;
-    progress_begin(&prog, (double)s->camera.width * s->camera.height * spp, "samples", ctx->progress);
-    double done = 0;
-    /* iterations are reported in units of 4 samples per pixel, at the ends of passes */
-    for (int s0 = 0, s1; s0 < spp && !stop; s0 = s1) {
-        int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass);
-        s1 = s0 + step < spp ? s0 + step : spp;
-        stop = render_pass(&base, ctx, s0, s1, &prog, &done);
-        if (!stop && s1 % 4 == 0)
-            render_iteration_done(ctx, film, s1 / 4);
-    }
-    progress_end(&prog, done);
-    film->stopped = stop;
-    return PTPB_OK;
+    return render_spp(ctx, film, s->renderer.spp, pass_fn, &pu);
 }
 
 const struct integrator_desc integrator_transient_path_tracer = {
@@ -489,22 +476,42 @@ static ptpb_status ptpt_render(struct ptpb_scene *s, struct ptpb_film *film, con
     film_setting_bool(film, "progressive", o.progressive);
     film_setting_number(film, "max_bounces", s->integrator.max_bounces);
     film_setting_number(film, "rr_depth", s->integrator.rr_depth);
+    film->has_schedule = 1;
+    film->schedule[0] = 0.0;
+    film->schedule[1] = o.time_bandwidth_ns;
+    film->schedule[2] = o.alpha;
+    film->schedule[3] = 0.0;
+    film->schedule[4] = o.progressive ? 1.0 : 0.0;
+    ptpb_status st = render_units_begin(ctx, film, o.iterations, "iterations");
+    if (st != PTPB_OK)
+        return st;
+    /* iterations ctx->start_unit .. in rounds over the ranks; T_i by advancing from T_1 */
     struct progress prog;
-    progress_begin(&prog, (double)s->camera.width * s->camera.height * o.iterations * o.spp_per_iteration, "samples",
-                   ctx->progress);
+    int64_t rounds = render_rounds(ctx, o.iterations, 1), at = 0;
+    progress_begin(&prog, (double)s->camera.width * s->camera.height * (double)rounds * o.spp_per_iteration,
+                   "samples", ctx->progress);
     double done = 0;
-    int stop = 0, finished = 0;
-    for (int i = 0; i < o.iterations && !stop; i++) {
-        base.h_ns = sched.T;
-        stop = render_pass(&base, ctx, i * o.spp_per_iteration, (i + 1) * o.spp_per_iteration, &prog, &done);
-        if (!stop)
-            render_iteration_done(ctx, film, finished = i + 1);
-        progressive_advance(&sched);
+    int stop = 0;
+    for (int64_t j = 0; j < rounds && !stop; j++) {
+        int64_t slot = render_slot(ctx, j, o.iterations, 1);
+        int stopped = 0, partial = 0;
+        if (slot >= 0) {
+            int i = (int)slot;
+            for (; at < i; at++)
+                progressive_advance(&sched);
+            base.h_ns = sched.T;
+            stopped = render_should_stop(ctx);
+            if (!stopped && !(stopped = partial = render_pass(&base, ctx, i * o.spp_per_iteration,
+                                                              (i + 1) * o.spp_per_iteration, &prog, &done))) {
+                film->units_done++;
+                render_iteration_done(ctx, film, i + 1);
+            }
+        }
+        stop = render_round_end(ctx, film, stopped, partial, &st);
     }
     progress_end(&prog, done);
-    film_setting_number(film, "iterations_done", finished);
-    film->stopped = stop;
-    return PTPB_OK;
+    film_setting_number(film, "iterations_done", (double)film->units_done);
+    return st;
 }
 
 const struct integrator_desc integrator_ptpt = {

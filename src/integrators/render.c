@@ -4,6 +4,8 @@
 #include <omp.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -42,6 +44,7 @@ void ptpb_render_options_default(ptpb_render_options *o)
     o->on_iteration = NULL;
     o->user = NULL;
     o->on_progress = NULL;
+    o->work = NULL;
 }
 
 void render_iteration_done(const struct render_context *ctx, const struct ptpb_film *film, int iteration)
@@ -70,7 +73,7 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
                          "lower camera.resolution or transient.bins)",
                          s->path, s->camera.width, s->camera.height, bins);
     if (!o->quiet)
-        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB float32: %.1f MiB\n", s->camera.width,
+        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", s->camera.width,
                 s->camera.height, bins, bytes / 1048576.0);
     if (bytes > limit)
         return error_set(PTPB_ERR_MEMORY,
@@ -80,26 +83,7 @@ static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_op
     return PTPB_OK;
 }
 
-/* The film never leaves with inf or NaN in it: values that overflow float32 come from the
- * scene's magnitudes (emission, coefficients, scale), which the loader bounds
- * (core/limits.h); this catches the products the bounds cannot. */
-static ptpb_status check_finite(const struct ptpb_scene *s, const struct ptpb_film *f)
-{
-    size_t first;
-    int bin;
-    size_t n = film_count_nonfinite(f, &first, &bin);
-    if (n == 0)
-        return PTPB_OK;
-    char where[48];
-    if (bin >= 0)
-        snprintf(where, sizeof where, "bin %d", bin);
-    else
-        snprintf(where, sizeof where, "the steady image");
-    return error_set(PTPB_ERR_SCENE,
-                     "%s: the render overflowed: %zu values are inf or NaN (the first at pixel (%zu, %zu), %s); "
-                     "lower the emission, power or medium coefficients (see docs/hardening.md)",
-                     s->path, n, first % (size_t)f->width, first / (size_t)f->width, where);
-}
+static ptpb_status film_start_from(struct ptpb_film *f, struct ptpb_film *base, const char *scene);
 
 ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, struct ptpb_film **out)
 {
@@ -141,6 +125,15 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     ctx.user = opts->user;
     ctx.on_progress = opts->on_progress;
     ctx.deadline = s->renderer.timeout_s > 0 ? start + s->renderer.timeout_s : 0;
+    const ptpb_work *work = opts->work;
+    ctx.work = work;
+    ctx.rank = work ? work->rank : 0;
+    ctx.ranks = work && work->ranks > 0 ? work->ranks : 1;
+    ctx.start_unit = work && work->start > 0 ? work->start : 0;
+    if (work && work->base && (st = film_start_from(film, work->base, s->path)) != PTPB_OK) {
+        ptpb_film_destroy(film);
+        return st;
+    }
     film->seed = ctx.seed;
     film->threads = ctx.threads;
     rendering = &ctx;
@@ -148,7 +141,7 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
     rendering = NULL;
     /* an early stop: Ctrl-C (the interrupt flag) is an interruption; else it was the
      * deadline, renderer.timeout, which ends an equal-time render normally */
-    if (film->stopped) {
+    if (film->stopped && !film->interrupted && !film->timed_out) {
         film->interrupted = ctx.interrupt && *ctx.interrupt;
         film->timed_out = !film->interrupted;
     }
@@ -157,13 +150,91 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         ptpb_film_destroy(film);
         return st;
     }
-    film_finish(film);
-    if ((st = check_finite(s, film)) != PTPB_OK) {
-        ptpb_film_destroy(film);
-        return st;
+    if (!work) {
+        film_finish(film);
+        if ((st = film_check_finite(film, s->path)) != PTPB_OK) {
+            ptpb_film_destroy(film);
+            return st;
+        }
     }
     *out = film;
     return PTPB_OK;
+}
+
+/* The sums of a checkpoint's film (ptpb_work.base) moved in as the start of this one
+ * (this film's own arrays, zero pages never touched, are freed). */
+static ptpb_status film_start_from(struct ptpb_film *f, struct ptpb_film *base, const char *scene)
+{
+    if (base->width != f->width || base->height != f->height || base->bins != f->bins || base->finished ||
+        !base->sums)
+        return error_set(PTPB_ERR_ARGUMENT, "%s: the film to resume from is %d x %d x %d bins%s, this render's %d x %d x %d",
+                         scene, base->width, base->height, base->bins, base->finished ? " (finished)" : "",
+                         f->width, f->height, f->bins);
+    free(f->sums);
+    free(f->steady);
+    free(f->samples);
+    f->sums = base->sums;
+    f->steady = base->steady;
+    f->samples = base->samples;
+    base->sums = NULL;
+    base->steady = NULL;
+    base->samples = NULL;
+    f->units_done = base->units_done;
+    return PTPB_OK;
+}
+
+/* ---------------------------------------------------------------- work units in rounds */
+
+ptpb_status render_units_begin(const struct render_context *ctx, struct ptpb_film *film, int64_t end,
+                               const char *units)
+{
+    film->units = units;
+    if (ctx->start_unit > end)
+        return error_set(PTPB_ERR_ARGUMENT,
+                         "the checkpoint holds %lld %s, more than this render's %lld (raise %s to continue it)",
+                         (long long)ctx->start_unit, units, (long long)end,
+                         strcmp(units, "iterations") == 0 ? "integrator.iterations" : "renderer.spp");
+    return PTPB_OK;
+}
+
+int64_t render_rounds(const struct render_context *ctx, int64_t end, int64_t per_slot)
+{
+    int64_t left = end - ctx->start_unit, per_round = per_slot * ctx->ranks;
+    return left > 0 ? (left + per_round - 1) / per_round : 0;
+}
+
+int64_t render_slot(const struct render_context *ctx, int64_t j, int64_t end, int64_t per_slot)
+{
+    int64_t u = ctx->start_unit + (j * ctx->ranks + ctx->rank) * per_slot;
+    return u < end ? u : -1;
+}
+
+int render_round_end(const struct render_context *ctx, struct ptpb_film *film, int stopped, int partial,
+                     ptpb_status *st)
+{
+    int flags = 0;
+    if (stopped)
+        flags |= ctx->interrupt && *ctx->interrupt ? PTPB_SYNC_INTERRUPT : PTPB_SYNC_TIMEOUT;
+    if (partial)
+        flags |= PTPB_SYNC_PARTIAL;
+    const ptpb_work *w = ctx->work;
+    int agreed = w && w->sync ? w->sync(w->user, flags) : flags;
+    film->partial = (agreed & PTPB_SYNC_PARTIAL) != 0;
+    /* every rank sees the same agreed flags, so all or none write (a checkpoint of a film
+     * with part of a unit in it could not be continued: none) */
+    if ((agreed & PTPB_SYNC_CHECKPOINT) && !film->partial && w && w->checkpoint) {
+        ptpb_status c = w->checkpoint(w->user, film);
+        if (c != PTPB_OK) {
+            *st = c;
+            return 1;
+        }
+    }
+    if (!(agreed & (PTPB_SYNC_INTERRUPT | PTPB_SYNC_TIMEOUT)))
+        return 0;
+    film->stopped = 1;
+    film->interrupted = (agreed & PTPB_SYNC_INTERRUPT) != 0;
+    film->timed_out = !film->interrupted;
+    return 1;
 }
 
 #define TILE 8
@@ -314,4 +385,66 @@ int render_samples_batch(const struct render_context *ctx, struct ptpb_film *fil
 {
     struct sample_pass p = {film, k0, k1, NULL, fn, user};
     return render_tiles(ctx, film->width, film->height, batch_tile, &p, prog, done, k1 - k0);
+}
+
+/* ---------------------------------------------------------------- samples per pixel */
+
+/* Largest pass, in samples per pixel: a power of two >= 4, large enough that a pass
+ * holds at least 64k samples (a parallel region per pass costs a thread wake-up). */
+static int pass_size(int pixels)
+{
+    int pass = 4;
+    while ((double)pass * pixels < 65536.0 && pass < (1 << 20))
+        pass *= 2;
+    return pass;
+}
+
+/* Samples per pixel in one rank's slot of a round when several ranks share the work:
+ * about four rounds' worth of the samples left, at most a pass, at least 1. */
+static int64_t block_size(int left, int ranks, int pass)
+{
+    int64_t b = ((int64_t)left + 4 * ranks - 1) / (4 * ranks);
+    return b < 1 ? 1 : b > pass ? pass : b;
+}
+
+ptpb_status render_spp(const struct render_context *ctx, struct ptpb_film *film, int spp, render_pass_fn fn,
+                       void *user)
+{
+    ptpb_status st = render_units_begin(ctx, film, spp, "samples");
+    if (st != PTPB_OK)
+        return st;
+    int pixels = film->width * film->height, pass = pass_size(pixels), stop = 0;
+    struct progress prog;
+    progress_begin(&prog, (double)pixels * (double)(spp - ctx->start_unit) / ctx->ranks, "samples", ctx->progress);
+    double done = 0;
+    if (ctx->ranks == 1) {
+        /* passes grow from 4 samples to `pass` (from a checkpoint: as they would have) */
+        for (int s0 = (int)ctx->start_unit, s1; s0 < spp && !stop; s0 = s1) {
+            int step = s0 < 4 ? 4 : (s0 < pass ? s0 : pass), stopped = render_should_stop(ctx), partial = 0;
+            s1 = s0 + step < spp ? s0 + step : spp;
+            if (!stopped && !(stopped = partial = fn(user, s0, s1, &prog, &done))) {
+                film->units_done += s1 - s0;
+                if (s1 % 4 == 0)
+                    render_iteration_done(ctx, film, s1 / 4);
+            }
+            stop = render_round_end(ctx, film, stopped, partial, &st);
+        }
+    } else {
+        /* several ranks: slots of `block` samples per pixel, dealt out in rounds */
+        int64_t block = block_size(spp - (int)ctx->start_unit, ctx->ranks, pass), rounds = render_rounds(ctx, spp, block);
+        for (int64_t j = 0; j < rounds && !stop; j++) {
+            int64_t s0 = render_slot(ctx, j, spp, block);
+            int stopped = 0, partial = 0;
+            if (s0 >= 0) {
+                int s1 = s0 + block < spp ? (int)(s0 + block) : spp;
+                stopped = render_should_stop(ctx);
+                if (!stopped && !(stopped = partial = fn(user, (int)s0, s1, &prog, &done)))
+                    film->units_done += s1 - s0;
+            }
+            stop = render_round_end(ctx, film, stopped, partial, &st);
+        }
+    }
+    progress_end(&prog, done);
+    film_setting_number(film, "spp_done", (double)film->units_done);
+    return st;
 }
