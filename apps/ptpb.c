@@ -776,6 +776,15 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
             par_abort(1);
         return 1;
     }
+    /* checkpoints of this render go into DIR from now on: meta.json (of an earlier render)
+     * goes first */
+    if (dir && !c->no_checkpoint && ptpb_output_dir_begin(dir) != PTPB_OK) {
+        library_error(NULL);
+        if (par_size() > 1)
+            par_abort(1);
+        ptpb_output_dir_close(dir);
+        return 1;
+    }
     struct job job = {c, scene, "", now_seconds()};
     snprintf(job.path, sizeof job.path, "%s/checkpoint", c->out_dir);
     ptpb_work work = {par_rank(), par_size(), 0, NULL, job_sync, c->no_checkpoint ? NULL : job_checkpoint, &job};

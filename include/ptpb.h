@@ -169,6 +169,10 @@ void ptpb_output_options_default(ptpb_output_options *opts);
  * with the process. close(NULL) is a no-op. */
 typedef struct ptpb_output_dir ptpb_output_dir;
 ptpb_status ptpb_output_dir_open(const char *dir, ptpb_output_dir **out);
+/* Remove DIR/meta.json now (the first step of ptpb_output_dir_write, also done by it): for
+ * a caller that writes other files of this render into DIR before the outputs (the CLI's
+ * checkpoints), so that meta.json never stands beside a file of another render. */
+ptpb_status ptpb_output_dir_begin(ptpb_output_dir *dir);
 void ptpb_output_dir_close(ptpb_output_dir *dir);
 
 /* Write transient.npy, steady.exr, steady.png, frames/ and meta.json into an open output

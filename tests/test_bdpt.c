@@ -279,7 +279,7 @@ static void mirror_reference(const struct ptpb_scene *s, int sub, double *ref0, 
         }
     size_t n = (size_t)cam->width * cam->height * f[0]->bins * 3;
     for (size_t i = 0; i < n; i++)
-        ref0[i] = f[0]->data[i], ref1[i] = f[1]->data[i];
+        ref0[i] = f[0]->sums[i], ref1[i] = f[1]->sums[i]; /* one sample per pixel: sums = values */
     ptpb_film_destroy(f[0]);
     ptpb_film_destroy(f[1]);
 }

@@ -81,7 +81,7 @@ static void test_film_size(void)
     CHECK(film_bytes(65536, 65536, 1 << 30) == SIZE_MAX);
     CHECK(film_bytes(1 << 20, 1 << 20, INT32_MAX) == SIZE_MAX);
     CHECK(film_bytes(0, 8, 8) == SIZE_MAX);
-    CHECK(film_bytes(65536, 65536, 1) == (size_t)65536 * 65536 * (12 + 24 + 4));
+    CHECK(film_bytes(65536, 65536, 1) == (size_t)65536 * 65536 * (24 + 24 + 4));
     struct transient_settings ts = {1, 0.0, 10.0, 1 << 30, 0};
     struct ptpb_film *f = NULL;
     ptpb_error_clear();
@@ -107,8 +107,9 @@ static void test_nonfinite(void)
     size_t first;
     int bin;
     CHECK(film_count_nonfinite(f, &first, &bin) == 0);
-    film_pixel_bins(f, 2, 1)[3 * 4 + 1] = INFINITY;
-    film_pixel_bins(f, 1, 1)[3 * 7 + 0] = NAN;
+    /* the finished values (float32; the sums are gone) of pixels (2, 1) and (1, 1) */
+    f->data[((size_t)1 * 3 + 2) * 10 * 3 + 3 * 4 + 1] = INFINITY;
+    f->data[((size_t)1 * 3 + 1) * 10 * 3 + 3 * 7 + 0] = NAN;
     CHECK(film_count_nonfinite(f, &first, &bin) == 2 && first == 1 * 3 + 1 && bin == 7);
     f->steady[0] = 1e39; /* finite in double, inf in steady.exr */
     CHECK(film_count_nonfinite(f, &first, &bin) == 3 && first == 0 && bin == -1);

@@ -131,10 +131,18 @@ PY
 # row 8: a failed write while re-rendering into a used directory leaves no meta.json
 render -o "$tmp/full" && ok || bad "first render into full/ failed"
 (trap '' XFSZ; ulimit -f 64; exec "$ptpb" render "$tmp/plane.json" -o "$tmp/full" --no-progress --quiet \
-    --set 'camera.resolution=[64,64]') 2>"$tmp/full.err"
+    --no-checkpoint --set 'camera.resolution=[64,64]') 2>"$tmp/full.err"
 rc=$?
 [ $rc -eq 1 ] && ok || bad "write over the file size limit: exit $rc, expected 1; $(cat "$tmp/full.err")"
 contains "transient.npy" "$(cat "$tmp/full.err")" "the write-failure message"
+[ ! -e "$tmp/full/meta.json" ] && ok || bad "meta.json of the earlier render left beside a failed write"
+# the same with the checkpoint (written first, from the film's double sums): it fails
+render -o "$tmp/full" && ok || bad "second render into full/ failed"
+(trap '' XFSZ; ulimit -f 64; exec "$ptpb" render "$tmp/plane.json" -o "$tmp/full" --no-progress --quiet \
+    --set 'camera.resolution=[64,64]') 2>"$tmp/full.err"
+rc=$?
+[ $rc -eq 1 ] && ok || bad "checkpoint over the file size limit: exit $rc, expected 1; $(cat "$tmp/full.err")"
+contains "full/checkpoint" "$(cat "$tmp/full.err")" "the checkpoint write-failure message"
 [ ! -e "$tmp/full/meta.json" ] && ok || bad "meta.json of the earlier render left beside a failed write"
 [ -z "$(temps "$tmp/full")" ] && [ ! -e "$tmp/full/.ptpb.lock" ] && ok || bad "temporaries after a failed write: $(ls -A "$tmp/full")"
 # the real ENOSPC on a 512 KiB tmpfs, where mount works (root)

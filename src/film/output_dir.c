@@ -265,3 +265,5 @@ ptpb_status output_dir_sync(ptpb_output_dir *d)
         st = sync_dir(d->path);
     return st;
 }
+
+ptpb_status ptpb_output_dir_begin(ptpb_output_dir *d) { return output_dir_begin(d); }
