@@ -19,6 +19,7 @@
  * through a temporary + fsync + rename, meta.json is written last, then the directory
  * is fsync'ed (output_dir_sync). So meta.json present means every other file is
  * complete and of the render that wrote it. */
+#define _GNU_SOURCE /* syncfs */
 #include "film/output_dir.h"
 
 #include <dirent.h>
@@ -257,6 +258,14 @@ static ptpb_status sync_dir(const char *path)
 
 ptpb_status output_dir_sync(ptpb_output_dir *d)
 {
+    /* the data of every file written (their fsyncs deferred: file_sync_defer), at once */
+    int fd = open(d->path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd >= 0) {
+        int rc = syncfs(fd) != 0 ? errno : 0;
+        close(fd);
+        if (rc)
+            return error_set(PTPB_ERR_IO, "%s: syncfs failed: %s", d->path, strerror(rc));
+    }
     char frames[PATH_MAX];
     ptpb_status st = join(frames, d->path, "frames");
     if (st == PTPB_OK)

@@ -502,7 +502,8 @@ static ptpb_status check_args(const struct ptpb_film *f, const ptpb_output_optio
 }
 
 /* The order is the guarantee: meta.json removed, the data files, fsync of the
- * directories, meta.json, fsync again. */
+ * directories, meta.json, fsync again. The data files are not fsync'ed one by one: one
+ * syncfs before meta.json makes them all durable (200 frames: 200 fsyncs of ~6 ms). */
 ptpb_status ptpb_output_dir_write(ptpb_output_dir *d, const ptpb_film *film, const ptpb_scene *scene,
                                   const ptpb_output_options *opts)
 {
@@ -517,6 +518,7 @@ ptpb_status ptpb_output_dir_write(ptpb_output_dir *d, const ptpb_film *film, con
     ptpb_status st = check_args(film, opts, dir);
     if (st == PTPB_OK)
         st = output_dir_begin(d);
+    file_sync_defer(1); /* one syncfs (output_dir_sync) for all the data files */
     if (st == PTPB_OK)
         st = write_transient(film, dir);
     struct image_buffers b = {NULL, NULL};
@@ -530,6 +532,7 @@ ptpb_status ptpb_output_dir_write(ptpb_output_dir *d, const ptpb_film *film, con
     buffers_free(&b);
     if (st == PTPB_OK && scene && scene->camera.nlos)
         st = write_capture(film, scene, dir);
+    file_sync_defer(0);
     if (st == PTPB_OK)
         st = output_dir_sync(d);
     if (st == PTPB_OK)

@@ -134,10 +134,24 @@ const char *file_temp_target(const char *entry, char *name, size_t size)
     return name;
 }
 
+/* Set by file_sync_defer: this thread's writes skip their fsync (the caller syncs the
+ * filesystem once, output_dir_sync). */
+static _Thread_local int sync_deferred;
+
+void file_sync_defer(int on) { sync_deferred = on; }
+
+/* fsync (unless deferred) fd; 0, or -1 with errno set. */
+static int sync_fd(int fd)
+{
+    if (sync_deferred)
+        return 0;
+    return fsync(fd) != 0 && errno != EINVAL && errno != EROFS ? -1 : 0;
+}
+
 /* fsync then close fd (both checked); errno is set on failure. */
 static int sync_close(int fd)
 {
-    int rc = fsync(fd) != 0 && errno != EINVAL && errno != EROFS ? -1 : 0;
+    int rc = sync_fd(fd);
     int e = errno;
     if (close(fd) != 0 && rc == 0)
         return -1;
@@ -207,7 +221,7 @@ static ptpb_status atomic_commit(struct atomic_file *a, const char *path)
     errno = 0;
     if (fflush(a->f) != 0 || ferror(a->f))
         return io_error(a, path, "write failed");
-    if (fsync(fileno(a->f)) != 0 && errno != EINVAL && errno != EROFS)
+    if (sync_fd(fileno(a->f)) != 0)
         return io_error(a, path, "write failed");
     FILE *f = a->f;
     a->f = NULL;

@@ -36,6 +36,11 @@ ptpb_status file_write_atomic(const char *path, const void *data, size_t size);
  * (mode 0666 less the umask). On success *fd is open and tmp (size bytes, PATH_MAX + 32
  * is enough) holds the name: rename it onto path when complete, or remove it. On failure
  * PTPB_ERR_IO naming path, *fd = -1. Thread safe. */
+/* 1: this thread's writers skip the fsync of each file, because the caller syncs the
+ * filesystem once before it writes the file that declares the others complete
+ * (ptpb_output_dir_write: 200 frames cost 200 fsyncs, ~6 ms each, otherwise); 0: each
+ * file is fsync'ed before its rename (the default). */
+void file_sync_defer(int on);
 ptpb_status file_temp_create(const char *path, char *tmp, size_t size, int *fd);
 /* If `entry` (a directory entry's name) is a temporary of a file NAME, as
  * file_temp_create names them or as earlier versions did ("NAME.tmp-PID"), copy NAME
