@@ -43,7 +43,7 @@ test-sanitize: deps
 # with tools/fuzz.sh [SECONDS]. test-sanitize runs each FUZZ_SECONDS when clang is there.
 FUZZ_SECONDS ?= 60
 FUZZ_CONFIGURE = cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	-DPTPB_FUZZ=ON -DPTPB_WERROR=OFF
+	-DPTPB_FUZZ=ON -DPTPB_WERROR=OFF -DPTPB_OPENVDB=OFF -DPTPB_HDF5=OFF -DPTPB_MPI=OFF
 FUZZ_COMPILE = cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_mesh fuzz_render_dir
 fuzz: deps
 	@tools/deps.sh clang libomp-dev

@@ -11,7 +11,7 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 args=(scenes/cornell_fog.json --set 'camera.resolution=[32,32]' --set integrator.iterations=16 --threads 1
       --no-progress -q --no-checkpoint)
-best1=1e9 best2=1e9
+best1=1e9 best2=1e9 # seconds
 for i in $(seq "$repeat"); do
     for np in 1 2; do
         load=$(cut -d' ' -f1 /proc/loadavg)
@@ -20,7 +20,8 @@ for i in $(seq "$repeat"); do
         t1=$(date +%s.%N)
         t=$(echo "$t1 - $t0" | bc)
         echo "run $i: -np $np --threads 1: ${t} s wall (load $load)"
-        if [ $np = 1 ]; then best1=$(echo "if ($t < $best1) $t else $best1" | bc); else best2=$(echo "if ($t < $best2) $t else $best2" | bc); fi
+        if [ $np = 1 ]; then best1=$(awk -v a="$t" -v b="$best1" 'BEGIN { print (a < b ? a : b) }')
+        else best2=$(awk -v a="$t" -v b="$best2" 'BEGIN { print (a < b ? a : b) }'); fi
     done
 done
-echo "best of $repeat: -np 1 ${best1} s, -np 2 ${best2} s, ratio $(echo "scale=3; $best2 / $best1" | bc)"
+echo "best of $repeat: -np 1 ${best1} s, -np 2 ${best2} s, ratio $(awk -v a="$best2" -v b="$best1" 'BEGIN { printf "%.3f", a / b }')"

@@ -858,12 +858,17 @@ static void test_convergence(int quick)
     free(ref);
 }
 
-int main(void)
+/* argv[1] "1": the unit checks and the scene comparisons; "2": the infinite-medium cases
+ * (run_case); none: both. ctest runs the halves as two tests, side by side. */
+int main(int argc, char **argv)
 {
+    int part = argc > 1 ? atoi(argv[1]) : 0;
     int quick = check_quick();
     /* a run's estimate is right-skewed (beam x beam 1D: 1/sin(theta)), so each run keeps
      * 8 iterations and quick mode only takes fewer runs */
     int runs = quick ? 8 : 12, iters = 8;
+    if (part == 2)
+        goto cases;
     test_schedule();
     test_film_box();
     test_footprint();
@@ -888,6 +893,9 @@ int main(void)
         struct config cq = {1.0, 8, 200000, 4, 0.04, 0, 0, 0, 0, 0};
         test_infinite_multiple("photon points", cq, METHOD_POINTS);
     }
+    if (part == 1)
+        return check_summary("test_photon_beams 1");
+cases:;
     struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
