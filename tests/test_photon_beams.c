@@ -859,7 +859,8 @@ static void test_convergence(int quick)
 }
 
 /* argv[1] "1": the unit checks and the scene comparisons; "2": the infinite-medium cases
- * (run_case); none: both. ctest runs the halves as two tests, side by side. */
+ * of the beams (run_case); "3": those of the photon points; none: all. ctest runs the
+ * parts as three tests, side by side. */
 int main(int argc, char **argv)
 {
     int part = argc > 1 ? atoi(argv[1]) : 0;
@@ -869,6 +870,8 @@ int main(int argc, char **argv)
     int runs = quick ? 8 : 12, iters = 8;
     if (part == 2)
         goto cases;
+    if (part == 3)
+        goto points;
     test_schedule();
     test_film_box();
     test_footprint();
@@ -952,6 +955,9 @@ cases:;
      * edge is first order in R (measured: points at R = 4 cm read 10% above beams at
      * R = 1 cm in the bin before the edge), so these cases scale the bias measured at 4 R
      * linearly. */
+    if (part == 2)
+        return check_summary("test_photon_beams 2");
+points:
     case_method = METHOD_POINTS;
     struct config cp = {1.0, iters, 200000, 4, 0.04, 0, 0, 0, 0, 0};
     run_case_order("photon points, pulse eta 1, histogram (progressive R)", cp, runs, 1);
