@@ -108,10 +108,7 @@ static int take_option(void *ctx, int id, const char *v)
 static int take_dir(void *ctx, const char *v)
 {
     struct bp_cli *c = ctx;
-    if (c->dir)
-        return tool_usage_error(CMD, "unexpected argument '%s' (one render directory only)", v);
-    c->dir = v;
-    return 0;
+    return tool_take_dir(CMD, &c->dir, v);
 }
 
 static int parse(struct bp_cli *c, int argc, char **argv)

@@ -252,3 +252,11 @@ void tool_buf_base64(struct tool_buf *b, const void *data, size_t n)
     b->len = (size_t)(out - b->data);
     b->data[b->len] = 0;
 }
+
+int tool_take_dir(const char *cmd, const char **dir, const char *v)
+{
+    if (*dir)
+        return tool_usage_error(cmd, "unexpected argument '%s' (one render directory only)", v);
+    *dir = v;
+    return 0;
+}

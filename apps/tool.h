@@ -52,6 +52,9 @@ int tool_parse_all(struct tool_args *a, const struct tool_option *opts, tool_opt
 /* After a command's parse: prints usage on stdout when help was asked for. Returns 1 if
  * the command should return its parse status now (an error, or help), 0 to go on. */
 int tool_parsed(int rc, int help, const char *usage);
+/* The positional render directory of a tool: stores v in *dir, or (a second one) a usage
+ * error of cmd. */
+int tool_take_dir(const char *cmd, const char **dir, const char *v);
 
 /* "ptpb: CMD: message" + "see 'ptpb CMD --help'"; returns TOOL_EXIT_USAGE. */
 int tool_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

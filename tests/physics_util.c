@@ -179,8 +179,7 @@ static void deposit_delayed(struct ptpb_film *f, int px, int py, double t_ns, rg
     f->steady[3 * pix] += w.r, f->steady[3 * pix + 1] += w.g, f->steady[3 * pix + 2] += w.b;
 }
 
-/* A reference film, finished, into out (H * W * T * 3 doubles); destroys the film. */
-static void film_to_cells(struct ptpb_film *f, double *out)
+void phys_film_to_cells(struct ptpb_film *f, double *out)
 {
     film_finish(f);
     size_t cells = (size_t)f->width * f->height * f->bins * 3;
@@ -225,7 +224,7 @@ void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, c
                 }
             f->samples[py * cam->width + px] = 1;
         }
-    film_to_cells(f, out);
+    phys_film_to_cells(f, out);
 }
 
 void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out)
@@ -251,7 +250,7 @@ void phys_plane_reference(const struct ptpb_scene *s, int sub, double *out)
                 }
             f->samples[py * cam->width + px] = 1;
         }
-    film_to_cells(f, out);
+    phys_film_to_cells(f, out);
 }
 
 void phys_compare_runs(const char *what, const struct phys_stats *a, const struct phys_stats *b, double allow)

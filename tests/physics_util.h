@@ -51,6 +51,8 @@ struct phys_kernel {
     double delay_ns; /* > 0: each contribution delayed by an exponential of this mean */
 };
 struct ptpb_scene;
+/* A reference film, finished, into out (H * W * T * 3 doubles); destroys the film. */
+void phys_film_to_cells(struct ptpb_film *f, double *out);
 void phys_single_scatter_reference(const struct ptpb_scene *s, int sub, int n, const struct phys_kernel *k,
                                    double *out);
 

@@ -350,11 +350,7 @@ static void linear_reference(const struct ptpb_scene *s, int sub, int n, double 
                 }
             f->samples[py * cam->width + px] = 1;
         }
-    film_finish(f);
-    size_t cells = (size_t)f->width * f->height * f->bins * 3;
-    for (size_t i = 0; i < cells; i++)
-        out[i] = f->data[i];
-    ptpb_film_destroy(f);
+    phys_film_to_cells(f, out);
 }
 
 static void test_linear(int quick)
