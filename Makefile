@@ -32,16 +32,18 @@ native: deps
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
+# test-sanitize: ASan + UBSan, PTPB_QUICK=1 (fewer samples; each code path once), then
+# the fuzzers (tools/fuzz.sh --ci). OpenVDB stays out: media/vdb.cpp alone takes 100 s to
+# compile with the sanitizers and -g, and the grid code it feeds is the same as .vol's.
 test-sanitize: deps
-	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON
+	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPTPB_SANITIZE=ON -DPTPB_OPENVDB=OFF
 	cmake --build build-sanitize -j $(JOBS)
 	cd build-sanitize && PTPB_QUICK=1 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
-	@if tools/fuzz.sh --check; then $(FUZZ_CONFIGURE) && $(FUZZ_COMPILE) && tools/fuzz.sh $(FUZZ_SECONDS); \
+	@if tools/fuzz.sh --check; then $(FUZZ_CONFIGURE) && $(FUZZ_COMPILE) && tools/fuzz.sh --ci; \
 	else echo "make test-sanitize: no clang with libFuzzer; the fuzz run is skipped (make fuzz installs it)"; fi
 
 # libFuzzer targets (tests/fuzz, docs/hardening.md): clang, in build-fuzz/; run them
-# with tools/fuzz.sh [SECONDS]. test-sanitize runs each FUZZ_SECONDS when clang is there.
-FUZZ_SECONDS ?= 60
+# with tools/fuzz.sh [SECONDS]. test-sanitize runs tools/fuzz.sh --ci when clang is there.
 FUZZ_CONFIGURE = cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	-DPTPB_FUZZ=ON -DPTPB_WERROR=OFF -DPTPB_OPENVDB=OFF -DPTPB_HDF5=OFF -DPTPB_MPI=OFF
 FUZZ_COMPILE = cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_mesh fuzz_render_dir

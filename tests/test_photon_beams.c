@@ -18,7 +18,9 @@
  *   and without a temporal kernel;
  * - the 2D chord's exponential sampling against the closed form of its time footprint;
  * - BVH queries (1D beams and points) against brute force.
- * PTPB_QUICK=1: fewer runs and iterations, tolerances from the same statistics. */
+ * PTPB_QUICK=1 (the sanitizer build): fewer runs, tolerances from the same statistics,
+ * and each code path once: cases that differ from a kept one only in a combination of
+ * settings the kept cases already cover are skipped (see full_only()). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -557,6 +559,15 @@ static void run_case_order(const char *name, struct config c, int runs, int orde
 
 static void run_case(const char *name, struct config c, int runs) { run_case_order(name, c, runs, 2); }
 
+/* 1 when quick mode skips a case whose code paths other cases cover (said on stdout). */
+static int full_only(const char *name)
+{
+    if (!check_quick())
+        return 0;
+    printf("%s: skipped in quick mode (its settings are covered by the other cases)\n", name);
+    return 1;
+}
+
 /* ---------------------------------------------------------------- against the path tracer */
 
 /* A photon method's runs (a) against the path tracer's (b): per time bin and per pixel
@@ -894,7 +905,8 @@ int main(int argc, char **argv)
         cm.kernel2d = 1;
         test_infinite_multiple("beams 2D, short", cm, METHOD_BEAMS);
         struct config cq = {1.0, 8, 200000, 4, 0.04, 0, 0, 0, 0, 0};
-        test_infinite_multiple("photon points", cq, METHOD_POINTS);
+        if (!full_only("infinite medium, photon points"))
+            test_infinite_multiple("photon points", cq, METHOD_POINTS);
     }
     if (part == 1)
         return check_summary("test_photon_beams 1");
@@ -902,27 +914,31 @@ cases:;
     struct config c = {1.0, iters, 10000, 4, 0.01, 0, 0, 0, 0, 0};
     run_case("pulse eta 1, short beams", c, runs);
     c.long_beams = 1;
-    run_case("pulse eta 1, long beams", c, runs);
+    if (!full_only("pulse eta 1, long beams"))
+        run_case("pulse eta 1, long beams", c, runs);
     c.long_beams = 0;
     c.eta = 1.33;
     c.unwarp = 1;
     run_case("pulse unwarped eta 1.33, short beams", c, runs);
     c.unwarp = 0;
     c.time_bandwidth = 0.6;
-    run_case("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    if (!full_only("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)"))
+        run_case("pulse eta 1.33, temporal box T = 0.6 ns (fixed R, T)", c, runs);
     case_kernel = TEMPORAL_EPANECHNIKOV;
     run_case("pulse eta 1.33, temporal Epanechnikov T = 0.6 ns (fixed R, T)", c, runs);
     case_kernel = TEMPORAL_BOX;
     c.time_bandwidth = 0;
     c.kernel2d = 1;
-    run_case("pulse eta 1.33, 2D kernel, short beams", c, runs);
+    if (!full_only("pulse eta 1.33, 2D kernel, short beams"))
+        run_case("pulse eta 1.33, 2D kernel, short beams", c, runs);
     c.long_beams = 1;
     c.unwarp = 1;
     run_case("pulse unwarped eta 1.33, 2D kernel, long beams", c, runs);
     c.long_beams = 0;
     c.unwarp = 0;
     c.time_bandwidth = 0.6;
-    run_case("pulse eta 1.33, 2D kernel, exponential footprint, temporal box T = 0.6 ns (fixed R, T)", c, runs);
+    if (!full_only("pulse eta 1.33, 2D kernel, exponential footprint, temporal box T = 0.6 ns (fixed R, T)"))
+        run_case("pulse eta 1.33, 2D kernel, exponential footprint, temporal box T = 0.6 ns (fixed R, T)", c, runs);
     c.time_bandwidth = 0;
     /* the non-progressive method: a fixed radius (here the 2D kernel, long beams, the
      * paper's uniform footprint) */
@@ -940,7 +956,8 @@ cases:;
     cc.unwarp = 1;
     cc.time_bandwidth = 0.6;
     case_kernel = TEMPORAL_EPANECHNIKOV;
-    run_case("continuous unwarped eta 1.33, 2D kernel, temporal Epanechnikov T = 0.6 ns (fixed R, T)", cc, runs);
+    if (!full_only("continuous unwarped eta 1.33, 2D kernel, temporal Epanechnikov T = 0.6 ns (fixed R, T)"))
+        run_case("continuous unwarped eta 1.33, 2D kernel, temporal Epanechnikov T = 0.6 ns (fixed R, T)", cc, runs);
     case_kernel = TEMPORAL_BOX;
     cc.kernel2d = 0;
     cc.unwarp = 0;
@@ -966,7 +983,8 @@ points:
     cp.time_bandwidth = 0.6;
     cp.radius = 0.02;
     cp.photons = 400000;
-    run_case_order("photon points, pulse unwarped eta 1.33, temporal box T = 0.6 ns (fixed R, T)", cp, runs, 1);
+    if (!full_only("photon points, pulse unwarped eta 1.33, temporal box T = 0.6 ns (fixed R, T)"))
+        run_case_order("photon points, pulse unwarped eta 1.33, temporal box T = 0.6 ns (fixed R, T)", cp, runs, 1);
     cp.unwarp = 0;
     cp.radius = 0.04;
     cp.photons = 200000;
