@@ -13,7 +13,7 @@
  * over depth of its positive part as PREFIX_mip.png (the other two axes, in x, y, z
  * order: columns the first, rows the second, increasing upwards), and prints the maximum
  * and the centroid of the voxels above half of it (the found object). The geometry comes from
- * meta.json's "nlos" block (src/film/outputs.c). Cost: voxels x sensor points. */
+ * meta.json's "nlos" block (src/output/outputs.c). Cost: voxels x sensor points. */
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>

@@ -1,4 +1,4 @@
-/* render_dir.h - a render directory written by `ptpb render` (see src/film/outputs.c),
+/* render_dir.h - a render directory written by `ptpb render` (see src/output/outputs.c),
  * read back for the tools: meta.json's time axis (through cJSON) and the cube
  * transient.npy, float32 (H, W, T, 3), C order, where a bin holds the radiance
  * integrated over the bin (W sr^-1 m^-2 ns). The tools show bins divided by the bin

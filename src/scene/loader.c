@@ -25,11 +25,11 @@
 #include "core/limits.h"
 #include "core/params.h"
 #include "core/status.h"
-#include "integrators/integrator.h"
 #include "camera/nlos.h"
 #include "media/grid.h"
 #include "media/vdb.h"
 #include "scene/nlos_setup.h"
+#include "scene/loader.h"
 #include "scene/scene.h"
 #include "scene/scene_path.h"
 
@@ -42,6 +42,7 @@
 
 struct loader {
     struct ptpb_scene *s;
+    const struct scene_methods *methods; /* the rendering methods a scene may name */
     const char *file;  /* the scene path, for messages */
     int bsdf_cap;      /* capacity of s->bsdfs */
     int default_bsdf;  /* index of the default lambert, -1 until a primitive needs it */
@@ -995,7 +996,8 @@ static ptpb_status load_camera(struct loader *L, struct params *root)
 
 /* ---------------------------------------------------------------- settings blocks */
 
-static ptpb_status integrator_type(struct params *p, struct integrator_settings *is)
+static ptpb_status integrator_type(struct params *p, const struct scene_methods *m, struct integrator_settings *is,
+                                  const char *const **keys)
 {
     const char *type = "transient_path_tracer";
     char list[512];
@@ -1003,14 +1005,14 @@ static ptpb_status integrator_type(struct params *p, struct integrator_settings 
     TRY(params_string(p, "type", type, &type));
     if (strcmp(type, "path_tracer") == 0) /* Tungsten's name for the reference method */
         type = "transient_path_tracer";
-    if (integrator_find(type)) {
+    if (m->find(type, keys, NULL)) {
         copy_name(is->type, sizeof is->type, type);
         return PTPB_OK;
     }
     list[0] = 0;
-    const struct integrator_desc *const *all = integrator_list();
-    for (int i = 0; all && all[i] && len + 1 < sizeof list; i++)
-        len += (size_t)snprintf(list + len, sizeof list - len, "%s%s", i ? ", " : "", all[i]->name);
+    const char *name;
+    for (int i = 0; (name = m->name(i)) != NULL && len + 1 < sizeof list; i++)
+        len += (size_t)snprintf(list + len, sizeof list - len, "%s%s", i ? ", " : "", name);
     return params_error(p, "type", "unknown integrator \"%s\" (registered: %s)", type, list);
 }
 
@@ -1023,12 +1025,13 @@ static ptpb_status load_integrator(struct loader *L, struct params *root)
         "enable_consistency_checks", "enable_two_sided_shading", NULL};
     TRY(get_object(root, "integrator", &v));
     struct params p;
+    const char *const *keys = NULL;
     child_params(&p, root, "integrator", 0, v);
-    TRY(integrator_type(&p, is));
+    TRY(integrator_type(&p, L->methods, is, &keys));
     TRY(params_int(&p, "max_bounces", 64, 0, &is->max_bounces));
     TRY(params_int(&p, "rr_depth", 5, 1, &is->rr_depth));
     accept_keys(&p, tungsten);
-    accept_keys(&p, integrator_find(is->type)->keys);
+    accept_keys(&p, keys);
     is->json = v;
     params_warn_unused(&p);
     return PTPB_OK;
@@ -1455,19 +1458,13 @@ static ptpb_status interpret(struct loader *L)
     TRY(scene_finalize(L->s));
     if (L->s->camera.nlos)
         TRY(nlos_setup(L->s));
-    const struct integrator_desc *desc = integrator_find(L->s->integrator.type);
-    return desc->parse ? desc->parse(L->s, &L->s->integrator.settings) : PTPB_OK;
+    scene_parse_fn parse = NULL;
+    L->methods->find(L->s->integrator.type, NULL, &parse);
+    return parse ? parse(L->s, &L->s->integrator.settings) : PTPB_OK;
 }
 
-/* The scene from the file `path`, or (text not NULL) from text, named `path` in messages
- * and reading relative mesh paths from base_dir ("" = the working directory). */
-struct scene_source {
-    const char *path, *text, *base_dir;
-    int allow_outside;
-};
-
 static ptpb_status load(const struct scene_source *src, const char *const *overrides, int n_overrides,
-                        struct ptpb_scene *s)
+                        const struct scene_methods *methods, struct ptpb_scene *s)
 {
     const char *path = src->path;
     s->path = strdup(path);
@@ -1477,24 +1474,24 @@ static ptpb_status load(const struct scene_source *src, const char *const *overr
     TRY(src->text ? parse_text(path, src->text, &s->root) : parse_file(path, &s->root));
     for (int i = 0; i < n_overrides; i++)
         TRY(apply_override(s->root, overrides[i]));
-    struct loader L = {s, s->path, 0, -1, src->allow_outside};
+    struct loader L = {s, methods, s->path, 0, -1, src->allow_outside};
     return interpret(&L);
 }
 
-static ptpb_status load_scene(const struct scene_source *src, const char *const *overrides, int n_overrides,
-                              FILE *warn_stream, ptpb_scene **out)
+ptpb_status scene_load(const struct scene_source *src, const char *const *overrides, int n_overrides,
+                       FILE *warn_stream, const struct scene_methods *methods, ptpb_scene **out)
 {
     const char *path = src->path;
     if (out)
         *out = NULL;
-    if (!path || !out || n_overrides < 0 || (n_overrides > 0 && !overrides))
+    if (!path || !out || !methods || n_overrides < 0 || (n_overrides > 0 && !overrides))
         return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load: bad arguments");
     struct ptpb_scene *s = calloc(1, sizeof *s);
     if (!s)
         return error_set(PTPB_ERR_MEMORY, "%s: out of memory", path);
     s->camera.medium = -1;
     warn_set_stream(warn_stream);
-    ptpb_status st = load(src, overrides, n_overrides, s);
+    ptpb_status st = load(src, overrides, n_overrides, methods, s);
     warn_set_stream(NULL); /* the caller's stream may close after this call */
     if (st != PTPB_OK) {
         ptpb_scene_destroy(s);
@@ -1504,46 +1501,7 @@ static ptpb_status load_scene(const struct scene_source *src, const char *const 
     return PTPB_OK;
 }
 
-ptpb_status ptpb_scene_load(const char *path, const char *const *overrides, int n_overrides,
-                            FILE *warn_stream, ptpb_scene **out)
-{
-    struct scene_source src = {path, NULL, NULL, 0};
-    return load_scene(&src, overrides, n_overrides, warn_stream, out);
-}
-
 void ptpb_load_options_default(ptpb_load_options *opts)
 {
     memset(opts, 0, sizeof *opts);
-}
-
-ptpb_status ptpb_scene_load_with(const char *path, const ptpb_scene_text *text, const ptpb_load_options *opts,
-                                 ptpb_scene **out)
-{
-    ptpb_load_options none;
-    if (!opts) {
-        ptpb_load_options_default(&none);
-        opts = &none;
-    }
-    if (!path && (!text || !text->text)) {
-        if (out)
-            *out = NULL;
-        return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load_with: no path and no text");
-    }
-    struct scene_source src = {path, NULL, NULL, opts->allow_outside};
-    if (!path)
-        src = (struct scene_source){text->name ? text->name : "<scene>", text->text, text->base_dir,
-                                    opts->allow_outside};
-    return load_scene(&src, opts->overrides, opts->n_overrides, opts->warn_stream, out);
-}
-
-ptpb_status ptpb_scene_load_text(const ptpb_scene_text *text, const char *const *overrides, int n_overrides,
-                                 FILE *warn_stream, ptpb_scene **out)
-{
-    if (!text || !text->text) {
-        if (out)
-            *out = NULL;
-        return error_set(PTPB_ERR_ARGUMENT, "ptpb_scene_load_text: no text");
-    }
-    struct scene_source src = {text->name ? text->name : "<scene>", text->text, text->base_dir, 0};
-    return load_scene(&src, overrides, n_overrides, warn_stream, out);
 }

@@ -15,7 +15,6 @@
 
 #include "camera/nlos.h"
 #include "core/status.h"
-#include "integrators/integrator.h"
 
 static ptpb_status build_light_cdf(struct ptpb_scene *s)
 {
