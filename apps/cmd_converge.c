@@ -247,7 +247,6 @@ static void render_options(const struct converge_cli *c, ptpb_render_options *o)
     o->threads = c->threads;
     o->seed_set = c->seed_set;
     o->seed = (uint64_t)c->seed;
-    o->quiet = 1;
 }
 
 struct shape_text {

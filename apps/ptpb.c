@@ -30,6 +30,7 @@
 
 #include "commands.h"
 #include "parallel.h"
+#include "progress_bar.h"
 
 #define EXIT_USAGE 2
 #define EXIT_INTERRUPTED 130
@@ -623,9 +624,7 @@ static void render_options(const struct cli *c, ptpb_render_options *ro)
     }
     if (c->memory_gib > 0.0)
         ro->memory_limit_bytes = c->memory_gib * GIB;
-    ro->progress = isatty(STDERR_FILENO) && !c->no_progress && par_rank() == 0;
     ro->interrupt = &interrupt_flag;
-    ro->quiet = c->quiet || par_rank() > 0;
 }
 
 static int render_status_exit(ptpb_status st)
@@ -765,6 +764,20 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
 {
     ptpb_render_options ro;
     render_options(c, &ro);
+    struct progress_bar bar;
+    progress_bar_start(&bar);
+    if (isatty(STDERR_FILENO) && !c->no_progress && par_rank() == 0) {
+        ro.on_progress = progress_bar_report;
+        ro.user = &bar;
+    }
+    if (!c->quiet && par_rank() == 0) {
+        int w, h, bins;
+        ptpb_scene_film_dims(scene, &w, &h, &bins);
+        size_t bytes = ptpb_scene_film_bytes(scene);
+        if (bytes != SIZE_MAX)
+            fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", w, h, bins,
+                    (double)bytes / 1048576.0);
+    }
     install_stop_signals();
     /* rank 0 writes DIR: it is created, checked and locked before the render starts, and
      * stays locked until the outputs are written (or the process ends) */
@@ -797,6 +810,7 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
     }
     ptpb_error_clear();
     ptpb_status st = ptpb_render(scene, &ro, &film);
+    progress_bar_end(&bar);
     ptpb_film_destroy(base);
     if (st != PTPB_OK) {
         /* a refused resume fails alike on every rank: rank 0 says it; other failures may

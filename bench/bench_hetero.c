@@ -32,7 +32,6 @@ static double render_seconds(ptpb_scene *s, int threads, double *samples)
     ptpb_render_options o;
     ptpb_render_options_default(&o);
     o.threads = threads;
-    o.quiet = 1;
     ptpb_film *f;
     if (ptpb_render(s, &o, &f) != PTPB_OK) {
         fprintf(stderr, "bench_hetero: %s\n", ptpb_error_message());

@@ -26,7 +26,6 @@ int main(int argc, char **argv)
         ptpb_render_options o;
         ptpb_render_options_default(&o);
         o.threads = threads;
-        o.quiet = 1;
         ptpb_film *f;
         if (ptpb_render(s, &o, &f) != PTPB_OK) {
             fprintf(stderr, "bench: %s\n", ptpb_error_message());

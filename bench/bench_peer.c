@@ -31,7 +31,6 @@ static double render_time(const char *path, const char *const *set, int n_set, i
     ptpb_render_options o;
     ptpb_render_options_default(&o);
     o.threads = threads;
-    o.quiet = 1;
     double t0 = render_now_seconds();
     if (ptpb_render(s, &o, out) != PTPB_OK) {
         fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());

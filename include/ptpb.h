@@ -104,8 +104,6 @@ typedef struct ptpb_render_options {
     int seed_set;                /* nonzero: seed overrides renderer.seed */
     uint64_t seed;
     double memory_limit_bytes;   /* 0 = default: half of physical memory */
-    int progress;                /* nonzero: progress bar with rate and ETA on stderr */
-    int quiet;                   /* nonzero: print nothing (film memory, summary) */
     volatile int *interrupt;     /* set to nonzero (e.g. from SIGINT) to stop early */
     /* Called (from the rendering thread, between iterations) after each iteration of a
      * progressive method (for the path tracer: each pass of samples) with the film as
@@ -114,8 +112,9 @@ typedef struct ptpb_render_options {
     void *user;
     /* Called (from the thread that called ptpb_render, at most 4 times a second, and once
      * at the end) with the work done so far and the total, in the integrator's units
-     * (samples or iterations), as the progress bar shows them; may be NULL. */
-    void (*on_progress)(void *user, double done, double total);
+     * (unit: "samples" or "iterations", static), e.g. for a progress bar (the CLI's:
+     * apps/progress_bar.c); may be NULL. The library itself prints nothing. */
+    void (*on_progress)(void *user, double done, double total, const char *unit);
     /* NULL (default): the whole render in this process, and ptpb_render returns a
      * finished film. Else this process's share of it (ptpb_work below) and ptpb_render
      * returns the film's sums, unfinished: the caller reduces them and calls

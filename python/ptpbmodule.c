@@ -413,9 +413,10 @@ struct render_call {
     PyObject *exc[3];       /* the exception progress raised: type, value, traceback (owned) */
 };
 
-static void on_progress(void *user, double done, double total)
+static void on_progress(void *user, double done, double total, const char *unit)
 {
     struct render_call *c = user;
+    (void)unit;
     if (!c->progress || c->callback_failed || (done == total && done == c->last_done))
         return;
     c->last_done = done;
@@ -534,7 +535,6 @@ static PyObject *render_scene(ptpb_scene *scene, const struct render_args *a, Py
     ro.threads = a->threads;
     ro.seed_set = a->seed_set;
     ro.seed = a->seed;
-    ro.quiet = 1;
     ro.interrupt = &c.interrupt;
     ro.on_progress = on_progress;
     ro.user = &c;

@@ -45,7 +45,6 @@ void phys_render_stats(ptpb_scene *scene, int runs, uint64_t seed0, struct phys_
         ptpb_render_options_default(&o);
         o.seed_set = 1;
         o.seed = seed0 + (uint64_t)k;
-        o.quiet = 1;
         ptpb_film *f;
         if (ptpb_render(scene, &o, &f) != PTPB_OK) {
             fprintf(stderr, "render: %s\n", ptpb_error_message());

@@ -399,7 +399,6 @@ static void test_threads(void)
     for (int k = 0; k < 2; k++) {
         ptpb_render_options o;
         ptpb_render_options_default(&o);
-        o.quiet = 1;
         o.threads = k + 1;
         CHECK(ptpb_render(s, &o, &f[k]) == PTPB_OK);
         d[k] = ptpb_film_data(f[k]);

@@ -86,7 +86,6 @@ int main(void)
         NULL, 0);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     ptpb_film *f;
     CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
     const double *st = ptpb_film_steady(f);

@@ -177,7 +177,6 @@ static void legs(void)
     ptpb_scene *sa = phys_load(a, wide, 2), *sb = phys_load(b, wide, 2);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     ptpb_film *fa, *fb;
     CHECK(ptpb_render(sa, &o, &fa) == PTPB_OK && ptpb_render(sb, &o, &fb) == PTPB_OK);
     const float *da = ptpb_film_data(fa), *db = ptpb_film_data(fb);

@@ -321,7 +321,6 @@ static ptpb_film *render_once(const struct config *c, uint64_t seed)
     ptpb_scene *s = load(c);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     o.seed_set = 1;
     o.seed = seed;
     ptpb_film *f = NULL;
@@ -391,7 +390,6 @@ static void test_timeout(void)
     ptpb_scene *s = phys_load(json, ov, 1);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     ptpb_film *f = NULL;
     CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
     printf("timeout: %s (interrupted %d) after %.2f s with %llu samples per pixel\n", ptpb_film_stop_reason(f),
@@ -739,7 +737,6 @@ static void test_threads_glass(void)
         ptpb_scene *s = phys_load(json, NULL, 0);
         ptpb_render_options o;
         ptpb_render_options_default(&o);
-        o.quiet = 1;
         o.threads = k + 1;
         if (ptpb_render(s, &o, &f[k]) != PTPB_OK) {
             fprintf(stderr, "render: %s\n", ptpb_error_message());

@@ -54,7 +54,6 @@ static void test_plane(int quick)
     ptpb_scene *s = phys_load(json, NULL, 0);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     ptpb_film *f;
     double t0 = render_now_seconds();
     if (ptpb_render(s, &o, &f) != PTPB_OK) {

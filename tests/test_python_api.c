@@ -43,14 +43,15 @@ static const char *tiny_path(void)
 }
 
 struct progress_log {
-    int calls, monotone;
+    int calls, monotone, unit_ok;
     double last_done, last_total;
 };
 
-static void on_progress(void *user, double done, double total)
+static void on_progress(void *user, double done, double total, const char *unit)
 {
     struct progress_log *l = user;
     l->monotone &= done >= l->last_done;
+    l->unit_ok &= unit != NULL && strcmp(unit, "samples") == 0; /* the path tracer's unit */
     l->calls++;
     l->last_done = done;
     l->last_total = total;
@@ -60,7 +61,6 @@ static ptpb_film *render(ptpb_scene *s, struct progress_log *log)
 {
     ptpb_render_options ro;
     ptpb_render_options_default(&ro);
-    ro.quiet = 1;
     ro.threads = 2;
     ro.on_progress = log ? on_progress : NULL;
     ro.user = log;
@@ -81,14 +81,14 @@ static void test_text_equals_file(void)
     ptpb_scene_text src = {text, "tiny", NULL};
     CHECK(ptpb_scene_load(tiny_path(), sets, 1, NULL, &a) == PTPB_OK);
     CHECK(ptpb_scene_load_text(&src, sets, 1, NULL, &b) == PTPB_OK);
-    struct progress_log log = {0, 1, 0, 0};
+    struct progress_log log = {0, 1, 1, 0, 0};
     ptpb_film *fa = a ? render(a, NULL) : NULL, *fb = b ? render(b, &log) : NULL;
     if (fa && fb) {
         int w, h, t;
         ptpb_film_dims(fa, &w, &h, &t);
         CHECK(memcmp(ptpb_film_data(fa), ptpb_film_data(fb), (size_t)w * h * t * 3 * sizeof(float)) == 0);
     }
-    CHECK(log.calls >= 1 && log.monotone);
+    CHECK(log.calls >= 1 && log.monotone && log.unit_ok);
     CHECK(log.last_done == log.last_total && log.last_total == 8.0 * 6 * 8); /* samples */
     ptpb_film_destroy(fa);
     ptpb_film_destroy(fb);

@@ -54,7 +54,6 @@ static ptpb_film *render(const struct window_case *c, double t0, double t1, int 
     ptpb_render_options_default(&o);
     o.seed_set = 1;
     o.seed = seed;
-    o.quiet = 1;
     ptpb_film *f;
     if (ptpb_render(s, &o, &f) != PTPB_OK) {
         fprintf(stderr, "render: %s\n", ptpb_error_message());

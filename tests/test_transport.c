@@ -182,7 +182,6 @@ static ptpb_film *render_cbox(const char *profile, int threads)
     ptpb_scene *s = phys_load(json, NULL, 0);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
-    o.quiet = 1;
     ptpb_film *f;
     CHECK(ptpb_render(s, &o, &f) == PTPB_OK);
     ptpb_scene_destroy(s);

@@ -15,12 +15,12 @@ struct render_context {
     int threads;
     uint64_t seed;
     volatile int *interrupt;   /* may be NULL */
-    int progress;              /* draw a progress bar */
+    int progress;              /* report progress (on_progress is set) */
     double deadline;           /* monotonic seconds; 0 = none */
     double start;              /* monotonic seconds at the start of the render */
     void (*on_iteration)(void *user, const struct ptpb_film *film, int iteration, double seconds);
     void *user;
-    void (*on_progress)(void *user, double done, double total); /* may be NULL */
+    void (*on_progress)(void *user, double done, double total, const char *unit); /* may be NULL */
     /* this process's share of the work units (ptpb_work; 0 of 1 from 0 without one) */
     int rank, ranks;
     int64_t start_unit;    /* units already done (a checkpoint's) */
@@ -117,7 +117,8 @@ const struct integrator_desc *const *integrator_list(void);
 int render_should_stop(const struct render_context *ctx);
 double render_now_seconds(void);
 
-/* A progress bar on stderr: rate and ETA. work units are arbitrary (samples, paths). */
+/* Progress reports to the render's on_progress (at most 4 a second, and one at the end);
+ * enabled = ctx->progress. Work units are the integrator's (samples, iterations). */
 struct progress {
     double start_s, last_draw_s;
     double total;

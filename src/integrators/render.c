@@ -38,8 +38,6 @@ void ptpb_render_options_default(ptpb_render_options *o)
     o->seed_set = 0;
     o->seed = 0;
     o->memory_limit_bytes = 0;
-    o->progress = 0;
-    o->quiet = 0;
     o->interrupt = NULL;
     o->on_iteration = NULL;
     o->user = NULL;
@@ -63,18 +61,16 @@ static double default_memory_limit(void)
 
 static ptpb_status check_memory(const struct ptpb_scene *s, const ptpb_render_options *o)
 {
-    const struct transient_settings *ts = &s->transient;
-    int bins = ts->enabled ? ts->bins : 1;
-    double bytes = (double)film_bytes(s->camera.width, s->camera.height, bins);
+    int w, h, bins;
+    ptpb_scene_film_dims(s, &w, &h, &bins);
+    size_t size = ptpb_scene_film_bytes(s);
+    double bytes = (double)size;
     double limit = o->memory_limit_bytes > 0 ? o->memory_limit_bytes : default_memory_limit();
-    if (film_bytes(s->camera.width, s->camera.height, bins) == SIZE_MAX)
+    if (size == SIZE_MAX)
         return error_set(PTPB_ERR_MEMORY,
                          "%s: film of %d x %d x %d bins is too large to address (its size overflows 64 bits; "
                          "lower camera.resolution or transient.bins)",
                          s->path, s->camera.width, s->camera.height, bins);
-    if (!o->quiet)
-        fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", s->camera.width,
-                s->camera.height, bins, bytes / 1048576.0);
     if (bytes > limit)
         return error_set(PTPB_ERR_MEMORY,
                          "%s: film of %d x %d x %d bins needs %.1f MiB, above the memory limit of %.1f MiB "
@@ -118,7 +114,7 @@ ptpb_status ptpb_render(struct ptpb_scene *s, const ptpb_render_options *opts, s
         ctx.threads = PTPB_THREADS_MAX;
     ctx.seed = opts->seed_set ? opts->seed : s->renderer.seed;
     ctx.interrupt = opts->interrupt;
-    ctx.progress = opts->progress;
+    ctx.progress = opts->on_progress != NULL;
     double start = render_now_seconds();
     ctx.start = start;
     ctx.on_iteration = opts->on_iteration;
@@ -281,45 +277,22 @@ void progress_begin(struct progress *p, double total, const char *unit, int enab
 
 static void report(const struct progress *p, double done)
 {
-    if (p->ctx && p->ctx->on_progress)
-        p->ctx->on_progress(p->ctx->user, done, p->total);
-}
-
-static void draw(struct progress *p, double done, double now, int final)
-{
-    double el = now - p->start_s, frac = p->total > 0 ? done / p->total : 1.0;
-    double rate = el > 0 ? done / el : 0.0, eta = rate > 0 ? (p->total - done) / rate : 0.0;
-    int w = 30, fill = (int)(frac * w + 0.5);
-    char bar[64];
-    for (int i = 0; i < w; i++)
-        bar[i] = i < fill ? '#' : '.';
-    bar[w] = 0;
-    fprintf(stderr, "\r[%s] %5.1f%%  %.3g %s/s  %s %.0fs   ", bar, 100.0 * frac, rate, p->unit,
-            final ? "took" : "ETA", final ? el : eta);
-    if (final)
-        fputc('\n', stderr);
-    fflush(stderr);
+    if (p->enabled && p->ctx && p->ctx->on_progress)
+        p->ctx->on_progress(p->ctx->user, done, p->total, p->unit);
 }
 
 void progress_update(struct progress *p, double done)
 {
-    if (!p->enabled && !(p->ctx && p->ctx->on_progress))
+    if (!p->enabled)
         return;
     double now = render_now_seconds();
     if (now - p->last_draw_s < 0.25)
         return;
     p->last_draw_s = now;
-    if (p->enabled)
-        draw(p, done, now, 0);
     report(p, done);
 }
 
-void progress_end(struct progress *p, double done)
-{
-    if (p->enabled)
-        draw(p, done, render_now_seconds(), 1);
-    report(p, done);
-}
+void progress_end(struct progress *p, double done) { report(p, done); }
 
 struct sample_pass {
     struct ptpb_film *film;

@@ -136,16 +136,18 @@ void ptpb_scene_destroy(ptpb_scene *scene)
     free(scene);
 }
 
-size_t ptpb_scene_film_bytes(const ptpb_scene *scene)
-{
-    return film_bytes(scene->camera.width, scene->camera.height, scene->transient.bins);
-}
-
 void ptpb_scene_film_dims(const ptpb_scene *scene, int *width, int *height, int *bins)
 {
     *width = scene->camera.width;
     *height = scene->camera.height;
     *bins = scene->transient.enabled ? scene->transient.bins : 1;
+}
+
+size_t ptpb_scene_film_bytes(const ptpb_scene *scene)
+{
+    int w, h, bins;
+    ptpb_scene_film_dims(scene, &w, &h, &bins);
+    return film_bytes(w, h, bins);
 }
 
 /* ---------------------------------------------------------------- ptpb info */
