@@ -49,19 +49,7 @@
 #include "media/spectral.h"
 #include "photons/progressive.h"
 #include "scene/scene.h"
-
-struct path {
-    vec3 o, d;
-    struct region reg;
-    struct spectral_throughput w; /* throughput, spectral MIS over the whole path */
-    double opl;        /* camera -> current vertex, metres */
-    double opl_first;  /* camera -> first non-specular vertex (unwarp), metres */
-    int have_first;
-    int events;
-    int last_delta;    /* previous vertex was the camera or specular: no MIS */
-    double last_pdf;   /* solid-angle pdf of the direction sampled at that vertex */
-    vec3 last_vertex;  /* position of that vertex (for the light pdf of MIS) */
-};
+#include "scene/walk.h"
 
 struct tracer {
     const struct ptpb_scene *s;
@@ -75,11 +63,20 @@ struct tracer {
     double h_ns;                 /* its half-width this iteration */
 };
 
-static void deposit(const struct tracer *t, const struct path *p, double opl_total, rgb v, const struct light *l)
+/* A camera path: the walk's state (scene/walk.h) and the estimator's. */
+struct path {
+    struct walk_path p;
+    const struct tracer *t;
+    double opl_first;  /* camera -> first non-specular vertex (unwarp), metres */
+    int have_first;
+};
+
+static void deposit(const struct path *q, double opl_total, rgb v, const struct light *l)
 {
+    const struct tracer *t = q->t;
     if (!rgb_is_finite(v) || rgb_is_black(v))
         return;
-    double opl = t->unwarp ? opl_total - p->opl_first : opl_total;
+    double opl = t->unwarp ? opl_total - q->opl_first : opl_total;
     if (t->kernel_on) {
         double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r);
         film_deposit_kernel(t->film, t->px, t->py, units_opl_to_ns(opl), v, &l->profile, t->kernel, t->h_ns, u1, u2);
@@ -88,47 +85,55 @@ static void deposit(const struct tracer *t, const struct path *p, double opl_tot
     film_deposit(t->film, t->px, t->py, units_opl_to_ns(opl), v, &l->profile);
 }
 
-static void mark_first(struct path *p, double opl)
+static void mark_first(struct path *q, double opl)
 {
-    if (!p->have_first) {
-        p->have_first = 1;
-        p->opl_first = opl;
+    if (!q->have_first) {
+        q->have_first = 1;
+        q->opl_first = opl;
     }
 }
 
 /* Next-event estimation from a surface vertex x (normal n, towards the camera wo), MIS
  * against the BSDF sampling that continues the path (nee.c, shared with the photon
  * methods). */
-static void nee_at_surface(const struct tracer *t, const struct path *p, vec3 x, vec3 n, vec3 wo,
-                           const struct bsdf *b)
+static void nee_at_surface(const struct path *q, vec3 x, vec3 n, vec3 wo, const struct bsdf *b)
 {
-    struct nee_vertex xv = {x, n, wo, b, p->reg, p->w.beta, 1};
+    const struct tracer *t = q->t;
+    struct nee_vertex xv = {x, n, wo, b, q->p.reg, q->p.w.beta, 1};
     struct nee_contrib nc;
     if (nee_surface(t->s, &xv, t->r, &nc))
-        deposit(t, p, p->opl + nc.opl, nc.v, &t->s->lights[nc.light]);
+        deposit(q, q->p.opl + nc.opl, nc.v, &t->s->lights[nc.light]);
 }
 
-/* Connect a medium point x (reached with weight beta, optical path opl) to light l.
- * w_extra: the MIS weight of the technique that produced x. */
-static void connect_medium(const struct tracer *t, const struct path *p, const struct medium *m, vec3 x,
-                           rgb beta, double opl, int li, double pmf, const struct light_sample *ls,
-                           double w)
+/* A light sample seen from a medium point x: light li (picked with pmf), sample ls. */
+struct medium_connection {
+    vec3 x;
+    rgb beta;    /* weight of the path to x */
+    double opl;  /* optical path camera -> x, metres (delay included) */
+    int li;
+    double pmf;
+    const struct light_sample *ls;
+};
+
+/* Connect a medium point to its light sample; w: the MIS weight of the technique that
+ * produced the point. */
+static void connect_medium(const struct path *q, const struct medium *m, const struct medium_connection *k, double w)
 {
-    const struct ptpb_scene *s = t->s;
-    double ph = phase_eval(&m->phase, v3_dot(p->d, ls->wi));
+    const struct ptpb_scene *s = q->t->s;
+    double ph = phase_eval(&m->phase, v3_dot(q->p.d, k->ls->wi));
     rgb tr;
     double opl_seg;
-    struct shadow_ray sr = {x, ls->wi, ls->dist, p->reg, t->r};
+    struct shadow_ray sr = {k->x, k->ls->wi, k->ls->dist, q->p.reg, q->t->r};
     if (!transport_shadow(s, &sr, &tr, &opl_seg))
         return;
-    rgb v = rgb_scale(rgb_mul(beta, rgb_mul(ls->li, tr)), ph * w / pmf);
-    deposit(t, p, opl + opl_seg, v, &s->lights[li]);
+    rgb v = rgb_scale(rgb_mul(k->beta, rgb_mul(k->ls->li, tr)), ph * w / k->pmf);
+    deposit(q, k->opl + opl_seg, v, &s->lights[k->li]);
 }
 
 /* NEE from a free-flight scattering vertex at distance t_x along the segment (o, d, tmax). */
-static void nee_medium(const struct tracer *t, const struct path *p, const struct medium *m, vec3 seg_o,
-                       double seg_tmax, double t_x)
+static void nee_medium(const struct path *q, const struct medium *m, vec3 seg_o, double seg_tmax, double t_x)
 {
+    const struct tracer *t = q->t;
     const struct ptpb_scene *s = t->s;
     double pmf;
     int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
@@ -136,26 +141,29 @@ static void nee_medium(const struct tracer *t, const struct path *p, const struc
     if (li < 0)
         return;
     const struct light *l = &s->lights[li];
-    vec3 x = v3_madd(seg_o, p->d, t_x);
+    vec3 d = q->p.d, x = v3_madd(seg_o, d, t_x);
     struct light_sample ls;
     if (!light_sample_from(l, s->shapes, x, u1, u2, u3, &ls))
         return;
     double w;
     if (l->type == LIGHT_AREA) {
-        w = mis_power(ls.pdf_solid * pmf, phase_eval(&m->phase, v3_dot(p->d, ls.wi)));
+        w = mis_power(ls.pdf_solid * pmf, phase_eval(&m->phase, v3_dot(d, ls.wi)));
     } else {
         struct equiangular e;
-        equiangular_setup(&e, seg_o, p->d, seg_tmax, l->position);
-        struct medium_ray seg = {seg_o, p->d, seg_tmax};
+        equiangular_setup(&e, seg_o, d, seg_tmax, l->position);
+        struct medium_ray seg = {seg_o, d, seg_tmax};
         w = mis_power(medium_distance_pdf(m, &seg, t_x), equiangular_pdf(&e, t_x));
     }
-    connect_medium(t, p, m, x, p->w.beta, p->opl, li, pmf, &ls, w);
+    struct medium_connection k = {x, q->p.w.beta, q->p.opl, li, pmf, &ls};
+    connect_medium(q, m, &k, w);
 }
 
 /* Equiangular sampling of a scattering point on the segment towards a point/spot light. */
-static void equiangular_medium(const struct tracer *t, struct path *p, const struct medium *m, double seg_tmax)
+static void equiangular_medium(const struct path *q, const struct medium *m, double seg_tmax)
 {
+    const struct tracer *t = q->t;
     const struct ptpb_scene *s = t->s;
+    const struct walk_path *p = &q->p;
     double pmf;
     int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
     double u = rng_uniform(t->r);
@@ -183,24 +191,18 @@ static void equiangular_medium(const struct tracer *t, struct path *p, const str
     seg.tmax = seg_tmax;
     double w = mis_power(pdf_eq, medium_distance_pdf(m, &seg, tx));
     double opl = p->opl + p->reg.eta * tx;
-    struct path q = *p;
-    mark_first(&q, opl);
+    struct path at = *q;
+    mark_first(&at, opl);
     opl += units_ns_to_opl(medium_sample_delay_ns(m, t->r)); /* re-emission delay at x */
-    connect_medium(t, &q, m, x, beta, opl, li, pmf, &ls, w);
-}
-
-static int survive(const struct tracer *t, struct path *p)
-{
-    double f = russian_roulette(p->events, t->rr_depth, p->w.beta, t->r);
-    if (f != 1.0)
-        spectral_scale(&p->w, rgb_gray(f));
-    return f > 0;
+    struct medium_connection k = {x, beta, opl, li, pmf, &ls};
+    connect_medium(&at, m, &k, w);
 }
 
 /* Emission of an area light hit at h, MIS-weighted against light sampling. */
-static void hit_emitter(const struct tracer *t, struct path *p, const struct hit *h)
+static void hit_emitter(struct path *q, const struct hit *h)
 {
-    const struct ptpb_scene *s = t->s;
+    const struct ptpb_scene *s = q->t->s;
+    const struct walk_path *p = &q->p;
     int li = s->shapes[h->shape].light;
     if (li < 0)
         return;
@@ -211,130 +213,76 @@ static void hit_emitter(const struct tracer *t, struct path *p, const struct hit
     double w = 1.0;
     if (!p->last_delta)
         w = mis_power(p->last_pdf, light_pdf_solid(l, s->shapes, p->last_vertex, h->p, h->n) * scene_light_pmf(s, li));
-    mark_first(p, p->opl);
-    deposit(t, p, p->opl, rgb_scale(rgb_mul(p->w.beta, le), w), l);
+    mark_first(q, p->opl);
+    deposit(q, p->opl, rgb_scale(rgb_mul(p->w.beta, le), w), l);
 }
 
-/* A medium segment of length tmax from p->o: NEE techniques and free flight. Returns 1 if
- * the path scattered in the medium (p updated to the new direction), 0 if it passed, -1
- * if it ended. */
-static int medium_segment(const struct tracer *t, struct path *p, double tmax)
+/* ---------------------------------------------------------------- the walk's callbacks */
+
+/* A scattering medium's segment: equiangular sampling towards point and spot lights while
+ * a scattering event still fits, then free flight. */
+static enum walk_mode on_segment(void *ctx, const struct walk_path *p, struct walk_segment *g)
 {
-    const struct medium *m = &t->s->media[p->reg.medium];
-    int can_scatter = p->events + 1 <= t->max_bounces && medium_scatters(m);
-    if (can_scatter)
-        equiangular_medium(t, p, m, tmax);
-    struct medium_sample_spectral ms;
-    struct medium_ray seg = {p->o, p->d, tmax};
-    medium_sample_flight(m, &seg, p->w.hero, t->r, &ms);
-    spectral_flight(&p->w, ms.f, ms.pdf);
-    if (!ms.scattered)
-        return rgb_is_black(p->w.beta) ? -1 : 0;
-    if (!can_scatter)
-        return -1;
-    p->events++;
-    double opl_x = p->opl + p->reg.eta * ms.t;
-    mark_first(p, opl_x);
-    opl_x += units_ns_to_opl(medium_sample_delay_ns(m, t->r)); /* re-emission delay at x */
-    vec3 seg_o = p->o;
-    struct path at = *p;
-    at.opl = opl_x;
-    nee_medium(t, &at, m, seg_o, tmax, ms.t);
-    *p = at;
-    if (!survive(t, p))
-        return -1;
-    double pdf;
-    vec3 wo = phase_sample(&m->phase, p->d, rng_uniform(t->r), rng_uniform(t->r), &pdf);
-    p->o = v3_madd(seg_o, p->d, ms.t);
-    p->last_vertex = p->o;
-    p->d = wo;
-    p->last_delta = 0;
-    p->last_pdf = pdf;
+    const struct path *q = ctx;
+    if (p->events < q->t->max_bounces)
+        equiangular_medium(q, g->m, g->t_surface);
+    return WALK_FLIGHT;
+}
+
+/* A free-flight scattering vertex: NEE, MIS against equiangular sampling (point/spot) or
+ * phase sampling (area lights). */
+static void on_medium_vertex(void *ctx, const struct walk_path *p, const struct walk_segment *g,
+                             const struct walk_vertex *v)
+{
+    struct path *q = ctx;
+    if (p->events >= q->t->max_bounces)
+        return;
+    mark_first(q, v->opl_arrival);
+    nee_medium(q, g->m, g->o, g->t_surface, v->t);
+}
+
+/* A surface vertex: emission seen (not at the nlos camera's first vertex), NEE at a
+ * non-specular event that still fits. */
+static int on_surface(void *ctx, const struct walk_path *p, const struct walk_surface *sv)
+{
+    struct path *q = ctx;
+    if (p->segments > 0)
+        hit_emitter(q, sv->h);
+    const struct bsdf *b = sv->b;
+    if (b->type != BSDF_NULL && !bsdf_is_delta(b) && p->events < q->t->max_bounces) {
+        mark_first(q, p->opl);
+        nee_at_surface(q, sv->h->p, sv->h->n, v3_neg(p->d), b);
+    }
     return 1;
 }
 
-/* Scattering at a surface hit. Returns 0 if the path ends. */
-static int surface_vertex(const struct tracer *t, struct path *p, const struct hit *h)
-{
-    const struct ptpb_scene *s = t->s;
-    const struct shape *sh = &s->shapes[h->shape];
-    const struct bsdf *b = &s->bsdfs[sh->bsdf];
-    vec3 wo = v3_neg(p->d);
-    if (b->type != BSDF_NULL) {
-        if (p->events + 1 > t->max_bounces)
-            return 0;
-        p->events++;
-        if (!bsdf_is_delta(b)) {
-            mark_first(p, p->opl);
-            nee_at_surface(t, p, h->p, h->n, wo, b);
-        }
-    }
-    struct bsdf_sample bs;
-    if (!bsdf_sample(b, h->n, wo, rng_uniform(t->r), rng_uniform(t->r), &bs))
-        return 0;
-    spectral_scale(&p->w, bs.weight);
-    if (b->type != BSDF_NULL) {
-        p->last_delta = bs.delta;
-        p->last_pdf = bs.pdf;
-        p->last_vertex = h->p;
-    }
-    if (bs.transmit)
-        region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &p->reg);
-    p->o = offset_origin(h->p, h->n, bs.wi);
-    p->d = bs.wi;
-    if (b->type != BSDF_NULL && !survive(t, p))
-        return 0;
-    return !rgb_is_black(p->w.beta);
-}
+static const struct walk_callbacks callbacks = {NULL, on_segment, NULL, on_medium_vertex, on_surface};
 
-/* The nlos camera's first vertex: the pixel's sensor point on the wall, reached from
- * sensor_origin at opl = the last leg's optical length (or 0). Returns 0 if the path ends. */
-static int nlos_start(const struct tracer *t, struct path *p)
+static void trace_sample(const struct tracer *t, double u, double v)
 {
     const struct ptpb_scene *s = t->s;
+    struct path q = {.t = t, .opl_first = 0.0, .have_first = 0};
+    struct walk_path *p = &q.p;
+    p->o = s->camera.position;
+    p->d = s->camera.nlos ? v3(0, 0, 1) : camera_ray_dir(&s->camera, t->px, t->py, u, v);
+    p->reg.medium = s->camera.medium;
+    p->reg.eta = region_medium_eta(s, s->camera.medium);
+    spectral_init(&p->w, rng_uniform(t->r));
+    p->opl = 0.0;
+    walk_path_start(p);
+    struct walk wk = {s, &callbacks, &q, t->r, t->max_bounces, t->rr_depth, 0};
+    if (!s->camera.nlos) {
+        walk_run(&wk, p, NULL);
+        return;
+    }
+    /* the nlos camera's first vertex: the pixel's sensor point on the wall, reached from
+     * sensor_origin at opl = the last leg's optical length (or 0) */
     const struct nlos_camera *n = s->camera.nlos;
     size_t k = (size_t)t->py * n->res[0] + t->px;
     struct hit h = {n->dist[k], n->points[k], n->normals[k], n->shapes[k], 0};
     p->d = v3_normalize(v3_sub(h.p, n->sensor_origin));
     p->opl = n->sensor_opl[k];
-    return surface_vertex(t, p, &h);
-}
-
-static void trace_sample(const struct tracer *t, double u, double v)
-{
-    const struct ptpb_scene *s = t->s;
-    struct path p;
-    p.o = s->camera.position;
-    p.d = s->camera.nlos ? v3(0, 0, 1) : camera_ray_dir(&s->camera, t->px, t->py, u, v);
-    p.reg.medium = s->camera.medium;
-    p.reg.eta = region_medium_eta(s, s->camera.medium);
-    spectral_init(&p.w, rng_uniform(t->r));
-    p.opl = p.opl_first = 0.0;
-    p.have_first = 0;
-    p.events = 0;
-    p.last_delta = 1;
-    p.last_pdf = 0;
-    p.last_vertex = p.o;
-    if (s->camera.nlos && !nlos_start(t, &p))
-        return;
-    for (int guard = 0; guard < 100000; guard++) {
-        struct hit h;
-        int hit = geometry_intersect(s->geometry, p.o, p.d, 0.0, INFINITY, &h);
-        double tmax = hit ? h.t : INFINITY;
-        if (p.reg.medium >= 0) {
-            int r = medium_segment(t, &p, tmax);
-            if (r < 0)
-                return;
-            if (r > 0)
-                continue;
-        }
-        if (!hit)
-            return;
-        p.opl += p.reg.eta * h.t;
-        hit_emitter(t, &p, &h);
-        if (!surface_vertex(t, &p, &h))
-            return;
-    }
+    walk_run(&wk, p, &h);
 }
 
 /* One camera sample of pixel (px, py) (render_samples). */

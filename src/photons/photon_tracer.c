@@ -43,18 +43,17 @@
 #include "lights/light.h"
 #include "media/spectral.h"
 #include "scene/scene.h"
+#include "scene/walk.h"
 
 #define CHUNK_PATHS 512
 
-/* A photon in flight. */
-struct walk {
-    vec3 o, d;
-    struct region reg;
-    rgb phi0;      /* flux at emission */
-    struct spectral_throughput tp; /* throughput since emission (spectral MIS over the path) */
-    double opl;    /* metres from emission to o */
-    int events;
-    int diffuse;   /* a diffuse or medium event happened (else a caustic path) */
+/* A photon in flight: the walk's state (scene/walk.h) and the tracer's. */
+struct light_path {
+    struct walk_path p; /* its throughput is the flux's, relative to phi0 */
+    struct tracer *t;
+    rgb phi0;           /* flux at emission */
+    double opl_limit;   /* metres: past this nothing the path leaves can be seen */
+    int diffuse;        /* a diffuse or medium event happened (else a caustic path) */
     int light;
 };
 
@@ -122,9 +121,10 @@ size_t photon_tracer_bytes(const struct photon_tracer *pt)
 
 /* ---------------------------------------------------------------- emission */
 
-static int emit(struct tracer *t, struct walk *w)
+static int emit(struct tracer *t, struct light_path *lp)
 {
     const struct ptpb_scene *s = t->s;
+    struct walk_path *w = &lp->p;
     double pmf;
     int li = scene_pick_light(s, rng_uniform(t->r), &pmf);
     double u1 = rng_uniform(t->r), u2 = rng_uniform(t->r), u3 = rng_uniform(t->r);
@@ -137,7 +137,7 @@ static int emit(struct tracer *t, struct walk *w)
     case LIGHT_POINT:
         w->o = l->position;
         w->d = sample_uniform_sphere(u1, u2);
-        w->phi0 = rgb_scale(l->intensity, 4.0 * PTPB_PI * scale);
+        lp->phi0 = rgb_scale(l->intensity, 4.0 * PTPB_PI * scale);
         break;
     case LIGHT_SPOT: {
         double one_minus = 1.0 - l->cos_end;
@@ -147,7 +147,7 @@ static int emit(struct tracer *t, struct walk *w)
         w->o = l->position;
         w->d = v3_normalize(frame_to_world(&f, sample_uniform_cone(u1, u2, l->cos_end)));
         double falloff = light_spot_falloff(l, w->d);
-        w->phi0 = rgb_scale(l->intensity, falloff * 2.0 * PTPB_PI * one_minus * scale);
+        lp->phi0 = rgb_scale(l->intensity, falloff * 2.0 * PTPB_PI * one_minus * scale);
         break;
     }
     case LIGHT_LASER: {
@@ -155,7 +155,7 @@ static int emit(struct tracer *t, struct walk *w)
         frame f = frame_from_normal(l->axis);
         w->d = v3_normalize(frame_to_world(&f, sample_cosine_hemisphere(u1, u2)));
         w->o = offset_origin(l->position, l->axis, w->d);
-        w->phi0 = rgb_scale(l->intensity, PTPB_PI * scale);
+        lp->phi0 = rgb_scale(l->intensity, PTPB_PI * scale);
         break;
     }
     case LIGHT_AREA: {
@@ -168,27 +168,29 @@ static int emit(struct tracer *t, struct walk *w)
         w->d = v3_normalize(frame_to_world(&f, sample_cosine_hemisphere(u1, u2)));
         w->o = offset_origin(p, n, w->d);
         /* L cos / (pdf_area cos / pi) */
-        w->phi0 = rgb_scale(l->radiance, PTPB_PI / pdf_area * scale);
+        lp->phi0 = rgb_scale(l->radiance, PTPB_PI / pdf_area * scale);
         break;
     }
     }
-    if (rgb_is_black(w->phi0))
+    if (rgb_is_black(lp->phi0))
         return 0;
     w->reg.medium = l->medium;
     w->reg.eta = region_medium_eta(s, l->medium);
-    spectral_init(&w->tp, rng_uniform(t->r));
+    spectral_init(&w->w, rng_uniform(t->r));
     w->opl = 0.0;
-    w->events = 0;
-    w->diffuse = 0;
-    w->light = li;
+    walk_path_start(w);
+    lp->diffuse = 0;
+    lp->light = li;
+    lp->opl_limit = units_ns_to_opl(t->pt->t_limit_ns[li]);
     return 1;
 }
 
-/* ---------------------------------------------------------------- the walk */
+/* ---------------------------------------------------------------- the walk's callbacks */
 
-/* A beam of the given length from the walk's position (length 0: a photon point). */
-static void store(struct tracer *t, const struct walk *w, double length)
+/* A beam of the given length from o along the path's direction (length 0: a photon point). */
+static void store(const struct light_path *lp, const struct walk_path *w, vec3 o, double length)
 {
+    struct tracer *t = lp->t;
     if (!(length > 0) && !(length == 0 && t->pt->set.points))
         return;
     struct beam *b = beam_arena_push(t->out);
@@ -196,150 +198,113 @@ static void store(struct tracer *t, const struct walk *w, double length)
         t->oom = 1;
         return;
     }
-    b->o = w->o;
+    b->o = o;
     b->d = w->d;
     b->length = length;
     /* a short beam's flight ends at query time (spectral_value at s_b): keep thr and dpdf;
      * long beams and points carry the path weight */
     if (length > 0 && !t->pt->set.long_beams) {
-        b->phi = rgb_mul(w->phi0, w->tp.thr);
-        b->dpdf = w->tp.dpdf;
+        b->phi = rgb_mul(lp->phi0, w->w.thr);
+        b->dpdf = w->w.dpdf;
     } else {
-        b->phi = rgb_mul(w->phi0, w->tp.beta);
+        b->phi = rgb_mul(lp->phi0, w->w.beta);
         b->dpdf = rgb_gray(1.0);
     }
     b->opl0 = w->opl;
     b->eta = w->reg.eta;
     b->medium = w->reg.medium;
-    b->light = w->light;
+    b->light = lp->light;
     b->events = w->events;
 }
 
-static int survive(struct tracer *t, struct walk *w)
+/* Nothing later than the film window can be seen; out of memory stops the chunk. */
+static int on_proceed(void *ctx, const struct walk_path *w)
 {
-    double f = russian_roulette(w->events, t->pt->set.rr_depth, w->tp.beta, t->r);
-    if (f != 1.0)
-        spectral_scale(&w->tp, rgb_gray(f));
-    return f > 0;
+    const struct light_path *lp = ctx;
+    return !lp->t->oom && w->opl <= lp->opl_limit;
 }
 
-/* The medium part of a segment (surface at t_surf, INFINITY if none). Returns 1 if the
- * photon scattered (w moved and turned), 0 if it reached the surface, -1 if it ended. */
-static int medium_segment(struct tracer *t, struct walk *w, double t_surf)
+/* A scattering medium's segment: cut at the window's reach when no surface ends it; a
+ * long beam over all of it (then, with no event left, on to the surface with its
+ * transmittance); else free flight. */
+static enum walk_mode on_segment(void *ctx, const struct walk_path *w, struct walk_segment *g)
 {
-    const struct medium *m = &t->s->media[w->reg.medium];
-    int hit = isfinite(t_surf);
-    struct medium_ray seg = {w->o, w->d, t_surf};
-    if (!medium_scatters(m)) {
-        spectral_scale(&w->tp, medium_tr(m, &seg, t->r));
-        return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
+    const struct light_path *lp = ctx;
+    const struct tracer *t = lp->t;
+    if (!isfinite(g->t_surface)) {
+        struct medium_ray seg = {g->o, g->d, g->t_surface};
+        g->t_flight = beam_cut_distance(g->m, &seg, w->reg.eta, w->opl, t->pt->t_limit_ns[lp->light]);
     }
-    double t_end = hit ? t_surf : beam_cut_distance(m, &seg, w->reg.eta, w->opl, t->pt->t_limit_ns[w->light]);
-    int can_scatter = w->events < t->last_event;
-    int points = t->pt->set.points;
-    if (t->pt->set.long_beams && !points) {
-        store(t, w, t_end);
-        if (!can_scatter) {
-            spectral_scale(&w->tp, medium_tr(m, &seg, t->r));
-            return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
-        }
+    if (t->pt->set.long_beams && !t->pt->set.points) {
+        store(lp, w, g->o, g->t_flight);
+        if (w->events >= t->last_event)
+            return WALK_TRANSMIT;
     }
-    struct medium_sample_spectral ms;
-    seg.tmax = t_end;
-    medium_sample_flight(m, &seg, w->tp.hero, t->r, &ms);
-    if (!t->pt->set.long_beams && !points)
-        store(t, w, ms.scattered ? ms.t : t_end);
-    spectral_flight(&w->tp, ms.f, ms.pdf);
-    if (!ms.scattered)
-        return hit && !rgb_is_black(w->tp.beta) ? 0 : -1;
-    w->opl += w->reg.eta * ms.t + units_ns_to_opl(medium_sample_delay_ns(m, t->r));
-    w->o = v3_madd(w->o, w->d, ms.t);
-    if (points)
-        store(t, w, 0.0);
-    if (!can_scatter)
-        return -1;
-    w->events++;
-    w->diffuse = 1;
-    if (!survive(t, w))
-        return -1;
-    double pdf;
-    w->d = phase_sample(&m->phase, w->d, rng_uniform(t->r), rng_uniform(t->r), &pdf);
-    return 1;
+    return WALK_FLIGHT;
+}
+
+/* A short beam to the flight's end (before the throughput takes the flight). */
+static void on_flight(void *ctx, const struct walk_path *w, const struct walk_segment *g,
+                      const struct medium_sample_spectral *ms)
+{
+    const struct light_path *lp = ctx;
+    if (!lp->t->pt->set.long_beams && !lp->t->pt->set.points)
+        store(lp, w, g->o, ms->scattered ? ms->t : g->t_flight);
+}
+
+/* A medium scattering vertex: a photon point there (set.points). */
+static void on_medium_vertex(void *ctx, const struct walk_path *w, const struct walk_segment *g,
+                             const struct walk_vertex *v)
+{
+    (void)g;
+    struct light_path *lp = ctx;
+    if (lp->t->pt->set.points)
+        store(lp, w, v->x, 0.0);
+    lp->diffuse = 1;
 }
 
 /* A photon where the walk reaches a diffuse surface. */
-static void store_photon(struct tracer *t, const struct walk *w, const struct hit *h)
+static void store_photon(const struct light_path *lp, const struct walk_path *w, const struct hit *h)
 {
-    struct photon *p = photon_arena_push(t->photons_out);
+    struct photon *p = photon_arena_push(lp->t->photons_out);
     if (!p) {
-        t->oom = 1;
+        lp->t->oom = 1;
         return;
     }
     p->p = h->p;
     p->n = h->n;
     p->wi = v3_neg(w->d);
-    p->phi = rgb_mul(w->phi0, w->tp.beta);
+    p->phi = rgb_mul(lp->phi0, w->w.beta);
     p->opl0 = w->opl;
-    p->light = w->light;
+    p->light = lp->light;
     p->events = w->events;
-    p->specular = !w->diffuse;
+    p->specular = !lp->diffuse;
 }
 
-/* Scattering at a surface hit (adjoint BSDF weight). Returns 0 if the photon ends. */
-static int surface_vertex(struct tracer *t, struct walk *w, const struct hit *h)
+/* A surface vertex: a surface photon on a non-specular surface after at least one event
+ * (events == 0: straight from the light through null boundaries and media crossed without
+ * scattering, which the camera side takes by next-event estimation). */
+static int on_surface(void *ctx, const struct walk_path *w, const struct walk_surface *sv)
 {
-    const struct ptpb_scene *s = t->s;
-    const struct shape *sh = &s->shapes[h->shape];
-    const struct bsdf *b = &s->bsdfs[sh->bsdf];
-    /* events == 0: straight from the light (null boundaries, media crossed without
-     * scattering), which the camera side takes by next-event estimation */
-    if (t->pt->set.surface_photons && !bsdf_is_delta(b) && w->events > 0 && w->events <= t->last_event)
-        store_photon(t, w, h);
-    if (b->type != BSDF_NULL) {
-        if (w->events >= t->last_event)
-            return 0;
-        w->events++;
-        w->diffuse |= !bsdf_is_delta(b);
-    }
-    struct bsdf_sample bs;
-    if (!bsdf_sample(b, h->n, v3_neg(w->d), rng_uniform(t->r), rng_uniform(t->r), &bs))
-        return 0;
-    spectral_scale(&w->tp, rgb_scale(bs.weight, 1.0 / bs.radiance_scale));
-    if (bs.transmit)
-        region_cross(s, sh, v3_dot(bs.wi, h->n) < 0, &w->reg);
-    w->o = offset_origin(h->p, h->n, bs.wi);
-    w->d = bs.wi;
-    if (b->type != BSDF_NULL && !survive(t, w))
-        return 0;
-    return !rgb_is_black(w->tp.beta);
+    struct light_path *lp = ctx;
+    const struct tracer *t = lp->t;
+    int delta = bsdf_is_delta(sv->b);
+    if (t->pt->set.surface_photons && !delta && w->events > 0 && w->events <= t->last_event)
+        store_photon(lp, w, sv->h);
+    if (sv->b->type != BSDF_NULL)
+        lp->diffuse |= !delta;
+    return 1;
 }
+
+static const struct walk_callbacks callbacks = {on_proceed, on_segment, on_flight, on_medium_vertex, on_surface};
 
 static void trace_path(struct tracer *t)
 {
-    struct walk w;
-    if (t->last_event < 0 || !emit(t, &w))
+    struct light_path lp = {.t = t};
+    if (t->last_event < 0 || !emit(t, &lp))
         return;
-    double opl_limit = units_ns_to_opl(t->pt->t_limit_ns[w.light]);
-    for (int guard = 0; guard < 100000 && !t->oom; guard++) {
-        /* past the latest time that can be seen, nothing this path leaves counts */
-        if (!(w.opl <= opl_limit))
-            return;
-        struct hit h;
-        int hit = geometry_intersect(t->s->geometry, w.o, w.d, 0.0, INFINITY, &h);
-        double t_surf = hit ? h.t : INFINITY;
-        if (w.reg.medium >= 0) {
-            int r = medium_segment(t, &w, t_surf);
-            if (r < 0)
-                return;
-            if (r > 0)
-                continue;
-        }
-        if (!hit)
-            return;
-        w.opl += w.reg.eta * h.t;
-        if (!surface_vertex(t, &w, &h))
-            return;
-    }
+    struct walk wk = {t->s, &callbacks, &lp, t->r, t->last_event, t->pt->set.rr_depth, 1};
+    walk_run(&wk, &lp.p, NULL);
 }
 
 ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene *s, int iteration, int threads)
