@@ -748,13 +748,9 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     /* The MIS densities use the segments' transmittance, which grids only estimate
      * (ratio tracking): weights from random estimates would not sum to 1. */
     for (int i = 0; i < s->n_media; i++)
-        switch (s->media[i].type) {
-        case MEDIUM_HOMOGENEOUS:
-            break;
-        case MEDIUM_GRID:
+        if (!medium_closed_form(&s->media[i]))
             return error_set(PTPB_ERR_SCENE, "%s: media[%d] (\"%s\"): transient_bdpt does not support grid media yet; "
                              "use transient_path_tracer", s->path, i, s->media[i].name);
-        }
     struct bdpt b;
     memset(&b, 0, sizeof b);
     b.s = s;

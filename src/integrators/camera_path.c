@@ -29,6 +29,7 @@
 #include "photons/beam_bvh.h"
 #include "photons/surface_photons.h"
 #include "scene/scene.h"
+#include "scene/walk.h"
 
 void camera_path_deposit(const struct cam *c, double opl, rgb v, int light)
 {
@@ -66,42 +67,8 @@ double camera_path_gather_opl(const struct gather *g)
 
 rgb camera_path_segment_tr(const struct segment *g, double s)
 {
-    switch (g->m->type) {
-    case MEDIUM_HOMOGENEOUS: {
-        rgb tr = medium_transmittance(g->m, s);
-        return g->short_ray ? rgb_scale(tr, 1.0 / rgb_avg(tr)) : tr;
-    }
-    case MEDIUM_GRID: {
-        /* short rays: the extinction is grey (photon_beams.c checks), Tr / P(flight > s) = 1;
-         * long rays: ratio tracking from the segment start */
-        if (g->short_ray)
-            return rgb_gray(1.0);
-        struct medium_ray ray = {g->o, g->w, s};
-        return medium_tr(g->m, &ray, g->c->r);
-    }
-    }
-    return rgb_gray(0.0);
-}
-
-/* A short camera ray's free flight (metres) along ray: a channel picked uniformly, then
- * its flight (homogeneous: its exponential; grid: delta tracking); P(flight > s) = avg
- * over channels of Tr(s). INFINITY if it passes ray->tmax. */
-static double free_flight(const struct medium *m, const struct medium_ray *ray, rng *r)
-{
-    double u = rng_uniform(r);
-    int channel = u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2);
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS: {
-        double x = rng_uniform(r), sigma = rgb_channel(m->sigma_t, channel);
-        return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
-    }
-    case MEDIUM_GRID: {
-        struct medium_sample_spectral ms;
-        medium_sample_flight(m, ray, channel, r, &ms);
-        return ms.scattered ? ms.t : INFINITY;
-    }
-    }
-    return INFINITY;
+    struct medium_ray ray = {g->o, g->w, s};
+    return g->short_ray ? medium_tr_over_mixture(g->m, &ray) : medium_tr(g->m, &ray, g->c->r);
 }
 
 /* Direct light at the diffuse vertex x of the camera path, opl metres from the camera:
@@ -127,7 +94,7 @@ static double segment_query(const struct cam *c, struct region reg, vec3 o, vec3
     *g = (struct segment){c, m, w, beta, opl, reg.eta, c->short_rays, o, -1.0};
     double s_max = fmin(t_hit, (c->camera_opl_max - opl) / reg.eta);
     struct medium_ray ray = {o, w, t_hit};
-    double flight = c->short_rays ? free_flight(m, &ray, c->r) : INFINITY;
+    double flight = c->short_rays ? medium_sample_flight_mixture(m, &ray, c->r) : INFINITY;
     *q = (struct beam_query){o, w, fmin(s_max, flight), reg.medium, c->max_bounces - 1 - events, c->kernel->query};
     return flight;
 }
@@ -176,6 +143,73 @@ static void trace_nlos(const struct cam *c)
     diffuse_end(c, &h, v3_normalize(v3_sub(h.p, n->sensor_origin)), reg, rgb_gray(1.0), n->sensor_opl[k], -1.0, 0);
 }
 
+/* A camera path: the walk's state (scene/walk.h) and the estimator's. */
+struct cam_path {
+    struct walk_path p;
+    const struct cam *c;
+    double opl_first; /* camera -> the final-gathering vertex, metres; -1 before it */
+    const struct first_segment *first; /* the first segment, gathered ahead (or NULL) */
+};
+
+/* Nothing past the window's reach of this path can be seen. */
+static int on_proceed(void *ctx, const struct walk_path *p)
+{
+    const struct cam_path *q = ctx;
+    return p->opl <= q->c->camera_opl_max;
+}
+
+/* A scattering medium's segment: the beam estimate along it, up to the window's reach,
+ * while a camera event still fits. Long rays go on to the surface with the
+ * transmittance; short rays end at their free flight, else reach the surface with
+ * probability avg(Tr) (weight Tr / avg(Tr)). */
+static enum walk_mode on_segment(void *ctx, const struct walk_path *p, struct walk_segment *g)
+{
+    const struct cam_path *q = ctx;
+    const struct cam *c = q->c;
+    if (p->events + 1 > c->max_bounces)
+        return WALK_TRANSMIT;
+    double flight;
+    if (p->segments == 1 && q->first && q->first->done) {
+        flight = q->first->flight;
+    } else {
+        struct segment sg;
+        struct beam_query bq;
+        flight = segment_query(c, p->reg, g->o, g->d, p->w.beta, p->opl, p->events, g->t_surface, &sg, &bq);
+        sg.opl_first = q->opl_first;
+        beam_bvh_query(c->bvh, &bq, c->kernel->visit, &sg);
+    }
+    if (!c->short_rays)
+        return WALK_TRANSMIT;
+    if (flight < g->t_surface || !isfinite(g->t_surface))
+        return WALK_END;
+    struct segment pass = {c, g->m, g->d, p->w.beta, p->opl, p->reg.eta, 1, g->o, -1.0};
+    g->weight = camera_path_segment_tr(&pass, g->t_surface);
+    return WALK_PASS;
+}
+
+/* A surface vertex: an area light seen through the specular chain (after a
+ * final-gathering bounce never: NEE took it there, or the caustic photons through
+ * specular chains); the path ends at the first diffuse surface (or, with final
+ * gathering, bounces once from it). */
+static int on_surface(void *ctx, const struct walk_path *p, const struct walk_surface *sv)
+{
+    struct cam_path *q = ctx;
+    const struct cam *c = q->c;
+    const struct hit *h = sv->h;
+    if (sv->sh->light >= 0 && q->opl_first < 0) {
+        rgb le = light_emitted(&c->s->lights[sv->sh->light], h->n, v3_neg(p->d));
+        camera_path_deposit(c, c->unwarp ? 0.0 : p->opl, rgb_mul(p->w.beta, le), sv->sh->light);
+    }
+    if (!bsdf_is_delta(sv->b)) {
+        if (!diffuse_end(c, h, p->d, p->reg, p->w.beta, p->opl, q->opl_first, p->events))
+            return 0;
+        q->opl_first = p->opl;
+    }
+    return 1;
+}
+
+static const struct walk_callbacks callbacks = {on_proceed, on_segment, NULL, NULL, on_surface};
+
 static void trace_camera(const struct cam *c, double u, double v, const struct first_segment *first)
 {
     const struct ptpb_scene *s = c->s;
@@ -183,82 +217,17 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
         trace_nlos(c);
         return;
     }
-    vec3 o = s->camera.position, w = camera_ray_dir(&s->camera, c->px, c->py, u, v);
-    struct region reg = {s->camera.medium, region_medium_eta(s, s->camera.medium)};
-    rgb beta = rgb_gray(1.0);
-    double opl = 0.0, opl_first = -1.0; /* opl_first: at the final-gathering vertex */
-    int events = 0;
-    for (int guard = 0; guard < 10000; guard++) {
-        /* past the window's reach nothing more of this path can be seen */
-        if (!(opl <= c->camera_opl_max))
-            return;
-        struct hit h;
-        int hit = geometry_intersect(s->geometry, o, w, 0.0, INFINITY, &h);
-        double t_hit = hit ? h.t : INFINITY;
-        /* the beam estimate along the medium segment, up to the window's reach */
-        if (reg.medium >= 0) {
-            const struct medium *m = &s->media[reg.medium];
-            struct segment pass = {c, m, w, beta, opl, reg.eta, 0, o, -1.0};
-            if (medium_scatters(m) && events + 1 <= c->max_bounces) {
-                double flight;
-                if (guard == 0 && first && first->done) {
-                    flight = first->flight;
-                } else {
-                    struct segment g;
-                    struct beam_query q;
-                    flight = segment_query(c, reg, o, w, beta, opl, events, t_hit, &g, &q);
-                    g.opl_first = opl_first;
-                    beam_bvh_query(c->bvh, &q, c->kernel->visit, &g);
-                }
-                /* short rays: the flight ended in the medium: the path ends; else the
-                 * surface is reached with probability avg(Tr) */
-                if (c->short_rays && flight < t_hit)
-                    return;
-                pass.short_ray = c->short_rays;
-            }
-            if (!hit)
-                return;
-            beta = rgb_mul(beta, camera_path_segment_tr(&pass, t_hit));
-        }
-        if (!hit || rgb_is_black(beta))
-            return;
-        opl += reg.eta * h.t;
-        /* an area light seen through the specular chain (after a final-gathering bounce
-         * never: NEE took it there, or the caustic photons through specular chains) */
-        const struct shape *sh = &s->shapes[h.shape];
-        if (sh->light >= 0 && opl_first < 0) {
-            rgb le = light_emitted(&s->lights[sh->light], h.n, v3_neg(w));
-            camera_path_deposit(c, c->unwarp ? 0.0 : opl, rgb_mul(beta, le), sh->light);
-        }
-        /* the path ends at the first diffuse surface */
-        const struct bsdf *b = &s->bsdfs[sh->bsdf];
-        if (!bsdf_is_delta(b)) {
-            if (!diffuse_end(c, &h, w, reg, beta, opl, opl_first, events))
-                return;
-            opl_first = opl;
-        }
-        if (b->type != BSDF_NULL) {
-            if (events + 1 > c->max_bounces)
-                return;
-            events++;
-        }
-        struct bsdf_sample bs;
-        if (!bsdf_sample(b, h.n, v3_neg(w), rng_uniform(c->r), rng_uniform(c->r), &bs))
-            return;
-        beta = rgb_mul(beta, bs.weight);
-        if (bs.transmit)
-            region_cross(s, sh, v3_dot(bs.wi, h.n) < 0, &reg);
-        o = offset_origin(h.p, h.n, bs.wi);
-        w = bs.wi;
-        if (b->type != BSDF_NULL) {
-            double f = russian_roulette(events, c->rr_depth, beta, c->r);
-            if (!(f > 0))
-                return;
-            beta = rgb_scale(beta, f);
-        }
-        if (rgb_is_black(beta))
-            return;
-    }
+    struct cam_path q = {.c = c, .opl_first = -1.0, .first = first};
+    struct walk_path *p = &q.p;
+    p->o = s->camera.position;
+    p->d = camera_ray_dir(&s->camera, c->px, c->py, u, v);
+    p->reg = (struct region){s->camera.medium, region_medium_eta(s, s->camera.medium)};
+    /* no free flight of the walk's (short rays draw theirs above): no hero channel */
+    p->w = (struct spectral_throughput){rgb_gray(1.0), rgb_gray(1.0), rgb_gray(1.0), 0};
+    p->opl = 0.0;
+    walk_path_start(p);
+    struct walk wk = {s, &callbacks, &q, c->r, c->max_bounces, c->rr_depth, 0};
+    walk_run(&wk, p, NULL);
 }
 
 /* The first segment's query of a camera sample, exactly as trace_camera would make it

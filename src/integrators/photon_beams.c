@@ -305,7 +305,7 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
      * reaching it: in a grid both come from one tracker only when the extinction is grey */
     for (int i = 0; i < s->n_media; i++) {
         const struct medium *m = &s->media[i];
-        if (m->type != MEDIUM_GRID || medium_grey_extinction(m))
+        if (medium_closed_form(m) || medium_grey_extinction(m))
             continue;
         if (o->short_rays)
             return params_error(&p, "camera_rays", "short camera rays need a grey sigma_t in grid medium \"%s\"",

@@ -451,3 +451,25 @@ double grid_distance_pdf(const struct medium *m, const struct medium_ray *ray, d
     rgb st = rgb_scale(m->sigma_t, medium_grid_density(g, v3_madd(ray->o, ray->d, t)));
     return rgb_avg(rgb_mul(st, rgb_exp_neg(rgb_scale(m->sigma_t, g->d_max), inside)));
 }
+
+void grid_describe(const struct medium *m, char *buf, size_t size)
+{
+    const struct medium_grid *g = m->grid;
+    rgb mj = medium_majorant(m);
+    char mjs[96];
+    if (mj.r == mj.g && mj.g == mj.b)
+        snprintf(mjs, sizeof mjs, "%g", mj.r);
+    else
+        snprintf(mjs, sizeof mjs, "[%g, %g, %g]", mj.r, mj.g, mj.b);
+    snprintf(buf, size, "grid %d x %d x %d, bounds [%g, %g, %g] .. [%g, %g, %g] m, density max %g mean %g, majorant %s /m, ",
+             g->nx, g->ny, g->nz, g->box.lo.x, g->box.lo.y, g->box.lo.z, g->box.hi.x, g->box.hi.y, g->box.hi.z,
+             g->d_max, g->d_mean, mjs);
+}
+
+/* No density (nothing scatters) past the grid's box. */
+double grid_reach(const struct medium *m, const struct medium_ray *ray)
+{
+    struct medium_ray r = {ray->o, ray->d, INFINITY};
+    double t0, t1;
+    return medium_grid_clip(m->grid, &r, &t0, &t1) ? t1 : 0.0;
+}

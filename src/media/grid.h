@@ -54,5 +54,8 @@ void grid_sample_flight(const struct medium *m, const struct medium_ray *ray, in
                         struct medium_sample_spectral *out);
 rgb grid_tr(const struct medium *m, const struct medium_ray *ray, rng *r);
 double grid_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t);
+/* "grid NX x NY x NZ, bounds [..] .. [..] m, density max D mean D, majorant [..] /m, " */
+double grid_reach(const struct medium *m, const struct medium_ray *ray);
+void grid_describe(const struct medium *m, char *buf, size_t size);
 
 #endif

@@ -1,5 +1,5 @@
 /* medium.c - the medium interface (medium.h): one switch per operation over the medium
- * kinds; the homogeneous case in closed form here (free-flight sampling with one-sample
+ * kinds (docs/architecture.md lists them); the homogeneous case in closed form here (free-flight sampling with one-sample
  * spectral MIS over the RGB channels, transmittance), the grid case in media/grid.c.
  * Also the isotropic and Henyey-Greenstein phase functions and exponential scattering
  * delays. Phase directions are directions of travel: the HG
@@ -176,6 +176,79 @@ double medium_distance_pdf(const struct medium *m, const struct medium_ray *ray,
         return grid_distance_pdf(m, ray, t);
     }
     return 0.0;
+}
+
+double medium_sample_flight_mixture(const struct medium *m, const struct medium_ray *ray, rng *r)
+{
+    double u = rng_uniform(r);
+    int channel = u < 1.0 / 3.0 ? 0 : (u < 2.0 / 3.0 ? 1 : 2);
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        double x = rng_uniform(r), sigma = rgb_channel(m->sigma_t, channel);
+        return sigma > 0 ? -log1p(-x) / sigma : INFINITY;
+    }
+    case MEDIUM_GRID: {
+        struct medium_sample_spectral ms;
+        medium_sample_flight(m, ray, channel, r, &ms);
+        return ms.scattered ? ms.t : INFINITY;
+    }
+    }
+    return INFINITY;
+}
+
+rgb medium_tr_over_mixture(const struct medium *m, const struct medium_ray *ray)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        rgb tr = medium_transmittance(m, ray->tmax);
+        return rgb_scale(tr, 1.0 / rgb_avg(tr));
+    }
+    case MEDIUM_GRID:
+        return rgb_gray(1.0);
+    }
+    return rgb_gray(0.0);
+}
+
+double medium_reach(const struct medium *m, const struct medium_ray *ray, double tr_cutoff)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS: {
+        /* channels that do not scatter carry nothing a beam estimate could see */
+        double sigma = INFINITY;
+        for (int c = 0; c < 3; c++)
+            if (rgb_channel(m->sigma_s, c) > 0)
+                sigma = fmin(sigma, rgb_channel(m->sigma_t, c));
+        return sigma > 0 && isfinite(sigma) ? -log(tr_cutoff) / sigma : INFINITY;
+    }
+    case MEDIUM_GRID:
+        return grid_reach(m, ray);
+    }
+    return 0.0;
+}
+
+int medium_closed_form(const struct medium *m)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return 1;
+    case MEDIUM_GRID:
+        return 0;
+    }
+    return 0;
+}
+
+const char *medium_describe(const struct medium *m, char *buf, size_t size)
+{
+    if (size > 0)
+        buf[0] = '\0';
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return " /m";
+    case MEDIUM_GRID:
+        grid_describe(m, buf, size);
+        return " /m per unit density";
+    }
+    return " /m";
 }
 
 void medium_fini(struct medium *m)

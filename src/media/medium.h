@@ -15,6 +15,8 @@
 #ifndef PTPB_MEDIA_MEDIUM_H
 #define PTPB_MEDIA_MEDIUM_H
 
+#include <stddef.h>
+
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "core/vec.h"
@@ -95,8 +97,31 @@ rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r);
  * homogeneous: exact; grid: a deterministic stand-in, sigma_t(x(t)) times the majorant's
  * transmittance (any fixed function keeps the MIS combination unbiased). */
 double medium_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t);
+/* Short camera rays (photon methods): a free flight from the equal mixture of the three
+ * channels' samplers (one number picks the channel, then its flight: homogeneous one more
+ * number, grids delta tracking). Returns the distance, or a value >= ray->tmax (INFINITY
+ * for grids) when the flight passes ray->tmax. P(flight > s) = avg over channels Tr(s). */
+double medium_sample_flight_mixture(const struct medium *m, const struct medium_ray *ray, rng *r);
+/* The weight of a short camera ray at distance ray->tmax: Tr / P(mixture flight > tmax),
+ * homogeneous Tr / avg(Tr); grids 1 (their extinction must be grey for short rays, which
+ * the photon methods check at load). */
+rgb medium_tr_over_mixture(const struct medium *m, const struct medium_ray *ray);
+/* Where the medium stops mattering along ray (its tmax unused), ignoring time: past it
+ * nothing scatters, or every scattering channel's transmittance is below tr_cutoff
+ * (homogeneous: -log(tr_cutoff) / sigma_t of the least extinguished scattering channel;
+ * grids: the exit from the grid's box). INFINITY when it never stops. */
+double medium_reach(const struct medium *m, const struct medium_ray *ray, double tr_cutoff);
+/* 1 if the coefficients are the same everywhere inside (sigma_s, sigma_t), so that
+ * transmittance and the beam kernels' chord integrals have closed forms in sigma_t
+ * (medium_transmittance, photons/chord.h) that callers may use; 0: only the operations
+ * above apply (sampled point-wise, tracked along segments). */
+int medium_closed_form(const struct medium *m);
+/* The kind's part of `ptpb info`'s line for the medium (e.g. a grid's resolution, bounds
+ * and majorant, ending in ", "; empty for homogeneous media) into buf; returns the unit
+ * of the scene's coefficients m->sigma_* (" /m", or " /m per unit density"). */
+const char *medium_describe(const struct medium *m, char *buf, size_t size);
 /* Homogeneous transmittance over distance d (closed form; the homogeneous case of
- * medium_tr). */
+ * medium_tr, for callers where medium_closed_form holds). */
 rgb medium_transmittance(const struct medium *m, double d);
 /* Sampled scattering delay (ns); 0 when the medium has none. */
 double medium_sample_delay_ns(const struct medium *m, rng *r);

@@ -9,7 +9,6 @@
 #include "core/checked.h"
 #include "core/status.h"
 #include "core/units.h"
-#include "media/grid.h"
 #include "media/medium.h"
 
 void beam_arena_init(struct beam_arena *a)
@@ -48,32 +47,10 @@ ptpb_status beam_arena_append(struct beam_arena *dst, const struct beam_arena *s
     return PTPB_OK;
 }
 
-/* Where the medium stops mattering along the ray, ignoring time. */
-static double medium_reach(const struct medium *m, const struct medium_ray *ray)
-{
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS: {
-        /* channels that do not scatter carry nothing a beam estimate could see */
-        double sigma = INFINITY;
-        for (int c = 0; c < 3; c++)
-            if (rgb_channel(m->sigma_s, c) > 0)
-                sigma = fmin(sigma, rgb_channel(m->sigma_t, c));
-        return sigma > 0 && isfinite(sigma) ? -log(BEAM_TR_CUTOFF) / sigma : INFINITY;
-    }
-    case MEDIUM_GRID: {
-        /* no density (nothing scatters) past the grid's box */
-        struct medium_ray r = {ray->o, ray->d, INFINITY};
-        double t0, t1;
-        return medium_grid_clip(m->grid, &r, &t0, &t1) ? t1 : 0.0;
-    }
-    }
-    return 0.0;
-}
-
 double beam_cut_distance(const struct medium *m, const struct medium_ray *ray, double eta, double opl_m,
                          double t_limit_ns)
 {
-    double t_tr = medium_reach(m, ray);
+    double t_tr = medium_reach(m, ray, BEAM_TR_CUTOFF);
     double t_time = INFINITY;
     if (isfinite(t_limit_ns))
         t_time = fmax(0.0, (units_ns_to_opl(t_limit_ns) - opl_m) / eta);

@@ -7,7 +7,6 @@
  * has n_lights + 1 entries, light_cdf[0] = 0 and light_cdf[n_lights] = 1 exactly. */
 #include "scene/scene.h"
 
-#include "media/grid.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -169,22 +168,9 @@ static void print_media(const struct ptpb_scene *s, FILE *f)
     fprintf(f, "media: %d\n", s->n_media);
     for (int i = 0; i < s->n_media; i++) {
         const struct medium *m = &s->media[i];
-        const char *unit = " /m";
-        fprintf(f, "  [%d] %s: ", i, m->name);
-        switch (m->type) {
-        case MEDIUM_HOMOGENEOUS:
-            break;
-        case MEDIUM_GRID: {
-            const struct medium_grid *g = m->grid;
-            fprintf(f, "grid %d x %d x %d, bounds [%g, %g, %g] .. [%g, %g, %g] m, density max %g mean %g, majorant ",
-                    g->nx, g->ny, g->nz, g->box.lo.x, g->box.lo.y, g->box.lo.z, g->box.hi.x, g->box.hi.y, g->box.hi.z,
-                    g->d_max, g->d_mean);
-            print_rgb(f, medium_majorant(m));
-            fprintf(f, " /m, ");
-            unit = " /m per unit density";
-            break;
-        }
-        }
+        char kind[512];
+        const char *unit = medium_describe(m, kind, sizeof kind);
+        fprintf(f, "  [%d] %s: %s", i, m->name, kind);
         fprintf(f, "sigma_s ");
         print_rgb(f, m->sigma_s);
         fprintf(f, "%s, sigma_a ", unit);

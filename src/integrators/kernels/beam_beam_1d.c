@@ -33,8 +33,8 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
         b->dpdf.r > 0) {
         /* grey medium, short beam: Tr_b / beam_reach = 1 / dpdf exactly, no exp needed */
         tr_b = rgb_gray(1.0 / b->dpdf.r);
-    } else if (!c->long_beams && m->type == MEDIUM_GRID && rgb_avg(b->dpdf) > 0) {
-        /* grid (grey extinction, photon_beams.c checks), short beam: Tr_b is the same in
+    } else if (!c->long_beams && !medium_closed_form(m) && rgb_avg(b->dpdf) > 0) {
+        /* tracked media (grids: grey extinction, photon_beams.c checks), short beam: Tr_b is the same in
          * every channel, so Tr_b / avg(dpdf Tr_b) = 1 / avg(dpdf) whatever dpdf */
         tr_b = rgb_gray(1.0 / rgb_avg(b->dpdf));
     } else {

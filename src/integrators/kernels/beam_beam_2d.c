@@ -28,12 +28,13 @@
  *   probability of reaching s_b(x) there (exact for chromatic media too).
  * With a temporal kernel (time_bandwidth T > 0) the footprint's time (drawn uniformly in
  * the uniform case) is then spread by K_T.
- * Grid media (heterogeneous photon beams, Jarosz et al. 2011, Sec. 5): the chord's
+ * Grid media, and any medium without closed forms (medium_closed_form; heterogeneous
+ * photon beams, Jarosz et al. 2011, Sec. 5): the chord's
  * integral of sigma_s(x) Tr_b Tr K2 has no closed form; one point x drawn uniformly on
  * the chord carries f(x) len, with sigma_s at x and Tr_b, Tr by the medium interface
  * (ratio tracking; short beams in grey extinction: 1 / dpdf; short camera rays: 1), at
  * its own time: the exact footprint, whichever footprint is set. */
-static void visit_beam2d_grid(const struct segment *g, const struct beam_hit *h)
+static void visit_beam2d_tracked(const struct segment *g, const struct beam_hit *h)
 {
     const struct cam *c = g->c;
     const struct medium *m = g->m;
@@ -70,11 +71,8 @@ static void visit_beam2d(void *ctx, const struct beam_hit *h)
     const struct cam *c = g->c;
     const struct medium *m = g->m;
     const struct beam *b = h->b;
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        break;
-    case MEDIUM_GRID:
-        visit_beam2d_grid(g, h);
+    if (!medium_closed_form(m)) {
+        visit_beam2d_tracked(g, h);
         return;
     }
     double cs = v3_dot(g->w, b->d), a = h->s_lo, len = h->s_hi - h->s_lo;
