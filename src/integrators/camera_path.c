@@ -15,7 +15,10 @@
  * does: beams after k events are used by camera paths with s specular events when
  * k + 1 + s <= max_bounces. Unwarp leaves out the camera part of the time. The nlos
  * camera's path is its sensor point alone (a diffuse wall point: NEE and surface photons
- * there; confocal scans are refused by the photon methods at load). */
+ * there; confocal scans are refused by the photon methods at load).
+ * The walk itself (segments, specular sampling, weights, time, roulette, guards) is
+ * scene/walk.c; this file holds its callbacks: the beam query of a medium segment and
+ * the surface vertex (emission seen, the diffuse end). */
 #include <math.h>
 
 #include "camera/nlos.h"

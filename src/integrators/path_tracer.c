@@ -29,6 +29,10 @@
  * the last leg when first_and_last_legs; confocal: the only light of the pixel's paths is
  * the laser at its own sensor point (the scene is copied per sample with that light).
  *
+ * The walk (segments, free flight, phase and BSDF sampling, time, roulette, guards) is
+ * scene/walk.c; this file holds the estimator's callbacks: equiangular NEE on a medium
+ * segment, NEE at a medium vertex, emission hit and NEE at a surface vertex.
+ *
  * Determinism: sample s of pixel p draws from the (seed, p, s) stream; pixels are
  * disjoint between threads, so the image does not depend on the thread count. */
 #include <limits.h>

@@ -6,7 +6,8 @@
  * side, laser spots (the nlos camera's) from the spot in a cosine-weighted direction around
  * the wall's normal. Flux = emitted radiance or intensity / (pdfs * pmf * M): exactly power / (pmf M)
  * for point and area lights.
- * Walk (Eq. 12): free flight in media driven by one hero channel per path with spectral
+ * Walk (Eq. 12, scene/walk.c with this file's callbacks storing beams, points and
+ * photons): free flight in media driven by one hero channel per path with spectral
  * MIS over the whole path (media/spectral.h, as the path tracer), exact phase
  * sampling, BSDF sampling with the adjoint weight (bsdf weight / radiance_scale: photons
  * carry flux, not radiance), null boundaries switch regions, Russian roulette after
