@@ -211,7 +211,14 @@ static int on_surface(void *ctx, const struct walk_path *p, const struct walk_su
     return 1;
 }
 
-static const struct walk_callbacks callbacks = {on_proceed, on_segment, NULL, NULL, on_surface};
+/* the walk (scene/walk_impl.h) with these callbacks, called directly */
+#define WALK_RUN camera_walk
+#define WALK_ON_PROCEED(wk, p) on_proceed((wk)->ctx, (p))
+#define WALK_ON_SEGMENT(wk, p, g) on_segment((wk)->ctx, (p), (g))
+#define WALK_ON_FLIGHT(wk, p, g, ms) (void)0
+#define WALK_ON_VERTEX(wk, p, g, v) (void)0
+#define WALK_ON_SURFACE(wk, p, sv) on_surface((wk)->ctx, (p), (sv))
+#include "scene/walk_impl.h"
 
 static void trace_camera(const struct cam *c, double u, double v, const struct first_segment *first)
 {
@@ -229,8 +236,8 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
     p->w = (struct spectral_throughput){rgb_gray(1.0), rgb_gray(1.0), rgb_gray(1.0), 0};
     p->opl = 0.0;
     walk_path_start(p);
-    struct walk wk = {s, &callbacks, &q, c->r, c->max_bounces, c->rr_depth, 0};
-    walk_run(&wk, p, NULL);
+    struct walk wk = {s, NULL, &q, c->r, c->max_bounces, c->rr_depth, 0};
+    camera_walk(&wk, p, NULL);
 }
 
 /* The first segment's query of a camera sample, exactly as trace_camera would make it

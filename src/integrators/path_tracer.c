@@ -260,7 +260,14 @@ static int on_surface(void *ctx, const struct walk_path *p, const struct walk_su
     return 1;
 }
 
-static const struct walk_callbacks callbacks = {NULL, on_segment, NULL, on_medium_vertex, on_surface};
+/* the walk (scene/walk_impl.h) with these callbacks, called directly */
+#define WALK_RUN camera_walk
+#define WALK_ON_PROCEED(wk, p) 1 /* no time limit */
+#define WALK_ON_SEGMENT(wk, p, g) on_segment((wk)->ctx, (p), (g))
+#define WALK_ON_FLIGHT(wk, p, g, ms) (void)0
+#define WALK_ON_VERTEX(wk, p, g, v) on_medium_vertex((wk)->ctx, (p), (g), (v))
+#define WALK_ON_SURFACE(wk, p, sv) on_surface((wk)->ctx, (p), (sv))
+#include "scene/walk_impl.h"
 
 static void trace_sample(const struct tracer *t, double u, double v)
 {
@@ -274,9 +281,9 @@ static void trace_sample(const struct tracer *t, double u, double v)
     spectral_init(&p->w, rng_uniform(t->r));
     p->opl = 0.0;
     walk_path_start(p);
-    struct walk wk = {s, &callbacks, &q, t->r, t->max_bounces, t->rr_depth, 0};
+    struct walk wk = {s, NULL, &q, t->r, t->max_bounces, t->rr_depth, 0};
     if (!s->camera.nlos) {
-        walk_run(&wk, p, NULL);
+        camera_walk(&wk, p, NULL);
         return;
     }
     /* the nlos camera's first vertex: the pixel's sensor point on the wall, reached from
@@ -286,7 +293,7 @@ static void trace_sample(const struct tracer *t, double u, double v)
     struct hit h = {n->dist[k], n->points[k], n->normals[k], n->shapes[k], 0};
     p->d = v3_normalize(v3_sub(h.p, n->sensor_origin));
     p->opl = n->sensor_opl[k];
-    walk_run(&wk, p, &h);
+    camera_walk(&wk, p, &h);
 }
 
 /* One camera sample of pixel (px, py) (render_samples). */

@@ -297,15 +297,22 @@ static int on_surface(void *ctx, const struct walk_path *w, const struct walk_su
     return 1;
 }
 
-static const struct walk_callbacks callbacks = {on_proceed, on_segment, on_flight, on_medium_vertex, on_surface};
+/* the walk (scene/walk_impl.h) with these callbacks, called directly */
+#define WALK_RUN light_walk
+#define WALK_ON_PROCEED(wk, p) on_proceed((wk)->ctx, (p))
+#define WALK_ON_SEGMENT(wk, p, g) on_segment((wk)->ctx, (p), (g))
+#define WALK_ON_FLIGHT(wk, p, g, ms) on_flight((wk)->ctx, (p), (g), (ms))
+#define WALK_ON_VERTEX(wk, p, g, v) on_medium_vertex((wk)->ctx, (p), (g), (v))
+#define WALK_ON_SURFACE(wk, p, sv) on_surface((wk)->ctx, (p), (sv))
+#include "scene/walk_impl.h"
 
 static void trace_path(struct tracer *t)
 {
     struct light_path lp = {.t = t};
     if (t->last_event < 0 || !emit(t, &lp))
         return;
-    struct walk wk = {t->s, &callbacks, &lp, t->r, t->last_event, t->pt->set.rr_depth, 1};
-    walk_run(&wk, &lp.p, NULL);
+    struct walk wk = {t->s, NULL, &lp, t->r, t->last_event, t->pt->set.rr_depth, 1};
+    light_walk(&wk, &lp.p, NULL);
 }
 
 ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene *s, int iteration, int threads)

@@ -1,7 +1,10 @@
 /* walk.h - the one random walk of ptpb: the reference path tracer's camera paths
  * (integrators/path_tracer.c), the photon tracer's light paths (photons/photon_tracer.c)
- * and the photon methods' camera paths (integrators/camera_path.c) are all walk_run with
- * their own callbacks; each method keeps only its estimator code.
+ * and the photon methods' camera paths (integrators/camera_path.c) are all this walk with
+ * their own callbacks; each method keeps only its estimator code. The body is one
+ * template, walk_impl.h: each method instantiates it with its callbacks named (direct
+ * calls the compiler inlines, no function pointers in the hot loop); walk_run is the same
+ * walk calling a struct walk_callbacks through its pointers (tests, other callers).
  *
  * The walk owns: the ray/segment loop (intersect, then the medium part of the segment,
  * then the surface), the surface-or-medium decision (free flight through the medium
@@ -91,7 +94,8 @@ struct walk_surface {
     const struct bsdf *b;
 };
 
-/* Per-event callbacks; ctx is the method's. p is the walk's state, which callbacks may
+/* Per-event callbacks (walk_run's; the methods name the same functions in their
+ * instance of walk_impl.h); ctx is the method's. p is the walk's state, which callbacks may
  * read and (where not const) the method may keep fields of its own beside (they are its
  * business; the walk's fields should be changed only as documented). */
 struct walk_callbacks {
@@ -116,7 +120,7 @@ struct walk_callbacks {
 /* One walk's settings. */
 struct walk {
     const struct ptpb_scene *s;
-    const struct walk_callbacks *cb;
+    const struct walk_callbacks *cb; /* walk_run's (NULL for a walk_impl.h instance) */
     void *ctx;
     rng *r;
     int max_events;  /* the path ends at its (max_events + 1)-th event */
@@ -127,7 +131,7 @@ struct walk {
 /* Sets events, segments and the MIS bookkeeping of a new path (the start counts as a
  * delta vertex at p->o). */
 void walk_path_start(struct walk_path *p);
-/* Runs the walk from p until it ends; with start (not NULL) the path begins with the
+/* Runs the walk from p until it ends, calling wk->cb; with start (not NULL) the path begins with the
  * surface vertex start (p->d arriving at it, p->opl at it; no segment traced before).
  * Thread safe for distinct p and r (the scene is read only). */
 void walk_run(const struct walk *wk, struct walk_path *p, const struct hit *start);
