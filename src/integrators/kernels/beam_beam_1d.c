@@ -34,8 +34,9 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
         /* grey medium, short beam: Tr_b / beam_reach = 1 / dpdf exactly, no exp needed */
         tr_b = rgb_gray(1.0 / b->dpdf.r);
     } else if (!c->long_beams && !medium_closed_form(m) && rgb_avg(b->dpdf) > 0) {
-        /* tracked media (grids: grey extinction, photon_beams.c checks), short beam: Tr_b is the same in
-         * every channel, so Tr_b / avg(dpdf Tr_b) = 1 / avg(dpdf) whatever dpdf */
+        /* tracked media (grids: grey extinction, photon_beams.c checks), short beam: Tr_b
+         * is the same in every channel, so Tr_b / avg(dpdf Tr_b) = 1 / avg(dpdf) whatever
+         * dpdf */
         tr_b = rgb_gray(1.0 / rgb_avg(b->dpdf));
     } else {
         struct medium_ray along = {b->o, b->d, h->s_b};

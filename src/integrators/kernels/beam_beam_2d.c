@@ -29,8 +29,8 @@
  * With a temporal kernel (time_bandwidth T > 0) the footprint's time (drawn uniformly in
  * the uniform case) is then spread by K_T.
  * Grid media, and any medium without closed forms (medium_closed_form; heterogeneous
- * photon beams, Jarosz et al. 2011, Sec. 5): the chord's
- * integral of sigma_s(x) Tr_b Tr K2 has no closed form; one point x drawn uniformly on
+ * photon beams, Jarosz et al. 2011, Sec. 5): the chord's integral of sigma_s(x) Tr_b Tr
+ * K2 has no closed form; one point x drawn uniformly on
  * the chord carries f(x) len, with sigma_s at x and Tr_b, Tr by the medium interface
  * (ratio tracking; short beams in grey extinction: 1 / dpdf; short camera rays: 1), at
  * its own time: the exact footprint, whichever footprint is set. */
