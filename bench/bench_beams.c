@@ -4,7 +4,8 @@
  *   - BVH build time over the beams,
  *   - camera-ray x beam queries per second (1D: every camera ray of the image, its
  *     first medium segment to the first surface, all beams within R reported), with
- *     the mean number of beams found per query;
+ *     the mean number of beams found per query: one ray at a time, and 2 x 2 and
+ *     8 x 8 pixel tiles of rays walking the tree together;
  *   - the same for photon points (photon_points: scattering vertices stored instead of
  *     beams, point x beam 2D queries).
  * Prints one line per figure and appends CSV lines. Usage: bench_beams [SCENE] [CSV] [PATHS] */
@@ -45,31 +46,35 @@ static struct beam_query query_of(const struct ptpb_scene *s, int p, enum beam_q
     return q;
 }
 
-/* Every camera ray of the image, `repeat` times; batch: 2 x 2 pixel quads walk the tree
- * together (beam_bvh_query_batch), else one ray at a time. Returns seconds. */
+/* Every camera ray of the image, `repeat` times, in side x side pixel tiles: side 1 one
+ * ray at a time (beam_bvh_query), else the tile's rays walk the tree together
+ * (beam_bvh_query_batch). Returns seconds. */
 static double query_all(const struct ptpb_scene *s, const struct beam_bvh *bvh, enum beam_query_kind kind,
-                        int threads, int repeat, int batch, long *found)
+                        int threads, int repeat, int side, long *found)
 {
     const struct camera *c = &s->camera;
-    int qw = (c->width + 1) / 2, qh = (c->height + 1) / 2;
+    int qw = (c->width + side - 1) / side, qh = (c->height + side - 1) / side;
     long total = 0;
     double t0 = render_now_seconds();
-#pragma omp parallel for schedule(dynamic, 8) num_threads(threads) reduction(+ : total)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : total)
     for (int i = 0; i < qw * qh * repeat; i++) {
-        int quad = i % (qw * qh), x = 2 * (quad % qw), y = 2 * (quad / qw);
-        struct beam_query q[4];
-        struct counter k[4] = {{0}, {0}, {0}, {0}};
-        void *ctx[4] = {&k[0], &k[1], &k[2], &k[3]};
+        int tile = i % (qw * qh), x = side * (tile % qw), y = side * (tile / qw);
+        struct beam_query q[BEAM_BATCH];
+        struct counter k[BEAM_BATCH];
+        void *ctx[BEAM_BATCH];
         int n = 0;
-        for (int dy = 0; dy < 2; dy++)
-            for (int dx = 0; dx < 2; dx++)
-                if (x + dx < c->width && y + dy < c->height)
-                    q[n++] = query_of(s, (y + dy) * c->width + x + dx, kind);
-        if (batch)
+        for (int dy = 0; dy < side; dy++)
+            for (int dx = 0; dx < side; dx++)
+                if (x + dx < c->width && y + dy < c->height) {
+                    q[n] = query_of(s, (y + dy) * c->width + x + dx, kind);
+                    k[n].found = 0;
+                    ctx[n] = &k[n];
+                    n++;
+                }
+        if (side > 1)
             beam_bvh_query_batch(bvh, q, n, visit, ctx);
         else
-            for (int j = 0; j < n; j++)
-                beam_bvh_query(bvh, &q[j], visit, ctx[j]);
+            beam_bvh_query(bvh, &q[0], visit, ctx[0]);
         for (int j = 0; j < n; j++)
             total += k[j].found;
     }
@@ -107,24 +112,27 @@ int main(int argc, char **argv)
         t0 = render_now_seconds();
         beam_bvh_build(&bvh, pt.beams.beams, beams, radius, threads);
         double build = render_now_seconds() - t0;
-        long found, found_b;
         int repeat = 2;
-        double q = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, 0, &found);
-        double qb = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, 1, &found_b);
         double queries = (double)s->camera.width * s->camera.height * repeat;
         printf("%s threads=%d paths=%d stored=%zu trace=%.3fs paths/s=%.0f stored/s=%.0f\n", what, threads, paths,
                beams, trace, paths / trace, beams / trace);
         printf("%s threads=%d bvh_build=%.3fs (%zu stored, R=%.4g m, %zu pieces, %.1f MB)\n", what, threads, build,
                beams, radius, bvh.n_pieces, beam_bvh_bytes(&bvh) / 1e6);
-        printf("%s threads=%d queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what, threads, queries, q,
-               queries / q, found / queries);
-        printf("%s threads=%d batched (2x2 rays) queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what,
-               threads, queries, qb, queries / qb, found_b / queries);
+        static const int sides[3] = {1, 2, 8};
+        static const char *const label[3] = {"", " batched (2x2 rays)", " batched (8x8 rays)"};
+        double qt[3];
+        long found[3];
+        for (int v = 0; v < 3; v++) {
+            qt[v] = query_all(s, &bvh, points ? BEAM_QUERY_POINT : BEAM_QUERY_1D, threads, repeat, sides[v], &found[v]);
+            printf("%s threads=%d%s queries=%.0f time=%.3fs queries/s=%.0f found/query=%.1f\n", what, threads, label[v],
+                   queries, qt[v], queries / qt[v], found[v] / queries);
+        }
         if (csv) {
+            static const char *const tag[3] = {"", "_batched", "_batched8"};
             fprintf(csv, "%s_trace,%d,%d,%zu,%.4f,%.0f\n", what, threads, paths, beams, trace, beams / trace);
-            fprintf(csv, "%s_query,%d,%.0f,%.1f,%.4f,%.0f\n", what, threads, queries, found / queries, q, queries / q);
-            fprintf(csv, "%s_query_batched,%d,%.0f,%.1f,%.4f,%.0f\n", what, threads, queries, found_b / queries, qb,
-                    queries / qb);
+            for (int v = 0; v < 3; v++)
+                fprintf(csv, "%s_query%s,%d,%.0f,%.1f,%.4f,%.0f\n", what, tag[v], threads, queries,
+                        found[v] / queries, qt[v], queries / qt[v]);
         }
         beam_bvh_fini(&bvh);
         photon_tracer_fini(&pt);

@@ -83,7 +83,7 @@ static int middle_half(void *user, const struct beam *b, double *a, double *e)
 static void test_batch_equals_single(void)
 {
     static struct beam beams[NB];
-    static struct record single[4], batch[4];
+    static struct record single[BEAM_BATCH], batch[BEAM_BATCH];
     const enum beam_query_kind kinds[] = {BEAM_QUERY_1D, BEAM_QUERY_CHORD, BEAM_QUERY_POINT};
     rng r = rng_make(5, 1, 2);
     int mismatches = 0, hits = 0;
@@ -93,17 +93,19 @@ static void test_batch_equals_single(void)
         beam_bvh_init(&bvh);
         CHECK(beam_bvh_build(&bvh, beams, NB, 0.04, 2) == PTPB_OK);
         for (int j = 0; j < NR; j++) {
-            /* four neighbouring rays, and a batch of 3 (a partial batch) every other time */
-            struct beam_query q[4];
+            /* a full batch of neighbouring rays (an 8 x 8 fan, as a tile of camera rays),
+             * a partial one, or 4 rays, in turn */
+            struct beam_query q[BEAM_BATCH];
             q[0] = make_query(v3(0, 0, 0), kinds[k], &r);
-            for (int i = 1; i < 4; i++) {
+            for (int i = 1; i < BEAM_BATCH; i++) {
                 q[i] = q[0];
-                q[i].d = v3_normalize(v3_add(q[0].d, v3(0.01 * i, -0.005 * i, 0)));
-                q[i].s_max = q[0].s_max * (1.0 - 0.1 * i);
+                q[i].d = v3_normalize(v3_add(q[0].d, v3(0.01 * (i % 8), -0.005 * (i / 8), 0)));
+                q[i].s_max = q[0].s_max * (1.0 - 0.01 * i);
             }
-            int n = j % 2 ? 3 : 4;
-            void *ctx[4] = {&batch[0], &batch[1], &batch[2], &batch[3]};
+            int n = j % 3 == 0 ? BEAM_BATCH : (j % 3 == 1 ? 37 : 4);
+            void *ctx[BEAM_BATCH];
             for (int i = 0; i < n; i++) {
+                ctx[i] = &batch[i];
                 single[i].n = batch[i].n = 0;
                 beam_bvh_query(&bvh, &q[i], record_hit, &single[i]);
             }

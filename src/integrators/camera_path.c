@@ -279,17 +279,19 @@ static int first_query(const struct cam *c, double u, double v, struct segment *
     return 1;
 }
 
-/* Sample k of up to 4 neighbouring pixels (render_samples_batch): their first segments
- * walk the BVH together (beam_bvh_query_batch: each sees the hits, in the order, of its
- * own query), then each path goes on alone. The same film as one sample at a time. */
+/* Sample k of the up to RENDER_BATCH pixels of a tile (render_samples_batch): their
+ * first segments walk the BVH together (beam_bvh_query_batch: each sees the hits, in the
+ * order, of its own query), then each path goes on alone. The same film as one sample at
+ * a time. */
+_Static_assert(RENDER_BATCH <= BEAM_BATCH, "a tile's first segments walk the BVH together");
 static void sample_batch(const void *user, int n, const int *px, const int *py, rng *r, const double *u,
                          const double *v)
 {
-    struct cam c[BEAM_BATCH];
-    struct segment g[BEAM_BATCH];
-    struct beam_query q[BEAM_BATCH];
-    struct first_segment f[BEAM_BATCH];
-    void *ctx[BEAM_BATCH];
+    struct cam c[RENDER_BATCH];
+    struct segment g[RENDER_BATCH];
+    struct beam_query q[RENDER_BATCH];
+    struct first_segment f[RENDER_BATCH];
+    void *ctx[RENDER_BATCH];
     int nq = 0;
     for (int i = 0; i < n; i++) {
         c[i] = *(const struct cam *)user;

@@ -78,9 +78,10 @@ typedef void (*render_sample_fn)(const void *user, int px, int py, rng *r, doubl
 int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
                    const void *user, struct progress *prog, double *done);
 
-/* The same, with the samples of 2 x 2 pixel quads handed over together (sample k of up
- * to 4 neighbouring pixels of one tile, each with its own stream as above), so that a
- * method can trace coherent rays together. fn(user, n, px, py, streams, u, v). */
+/* The same, with the samples of a whole tile (8 x 8 pixels) handed over together (sample
+ * k of up to RENDER_BATCH neighbouring pixels, each with its own stream as above), so
+ * that a method can trace coherent rays together. fn(user, n, px, py, streams, u, v). */
+#define RENDER_BATCH 64
 typedef void (*render_batch_fn)(const void *user, int n, const int *px, const int *py, rng *r, const double *u,
                                 const double *v);
 int render_samples_batch(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_batch_fn fn,

@@ -238,6 +238,7 @@ int render_round_end(const struct render_context *ctx, struct ptpb_film *film, i
 }
 
 #define TILE 8
+_Static_assert(TILE * TILE <= RENDER_BATCH, "a batch holds a whole tile");
 
 int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
                  struct progress *prog, double *done, double work_per_pixel)
@@ -351,33 +352,31 @@ int render_samples(const struct render_context *ctx, struct ptpb_film *film, int
     return render_tiles(ctx, film->width, film->height, sample_tile, &p, prog, done, k1 - k0);
 }
 
-/* The tile in 2 x 2 quads; each pixel's streams and sample count as in sample_tile. */
+/* The whole tile (TILE x TILE <= RENDER_BATCH pixels) at once; each pixel's streams and
+ * sample count as in sample_tile. */
 static void batch_tile(void *user, int x0, int y0, int x1, int y1)
 {
     const struct sample_pass *p = user;
-    for (int qy = y0; qy < y1; qy += 2)
-        for (int qx = x0; qx < x1; qx += 2) {
-            int px[4], py[4], n = 0;
-            for (int dy = 0; dy < 2 && qy + dy < y1; dy++)
-                for (int dx = 0; dx < 2 && qx + dx < x1; dx++) {
-                    px[n] = qx + dx;
-                    py[n] = qy + dy;
-                    n++;
-                }
-            for (int k = p->k0; k < p->k1; k++) {
-                rng r[4];
-                double u[4], v[4];
-                for (int i = 0; i < n; i++) {
-                    uint64_t pix = (uint64_t)py[i] * p->film->width + px[i];
-                    r[i] = rng_make(p->film->seed, pix, (uint64_t)k);
-                    u[i] = rng_uniform(&r[i]);
-                    v[i] = rng_uniform(&r[i]);
-                }
-                p->batch(p->user, n, px, py, r, u, v);
-            }
-            for (int i = 0; i < n; i++)
-                p->film->samples[(size_t)py[i] * p->film->width + px[i]] += (uint32_t)(p->k1 - p->k0);
+    int px[RENDER_BATCH], py[RENDER_BATCH], n = 0;
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++) {
+            px[n] = x;
+            py[n] = y;
+            n++;
         }
+    for (int k = p->k0; k < p->k1; k++) {
+        rng r[RENDER_BATCH];
+        double u[RENDER_BATCH], v[RENDER_BATCH];
+        for (int i = 0; i < n; i++) {
+            uint64_t pix = (uint64_t)py[i] * p->film->width + px[i];
+            r[i] = rng_make(p->film->seed, pix, (uint64_t)k);
+            u[i] = rng_uniform(&r[i]);
+            v[i] = rng_uniform(&r[i]);
+        }
+        p->batch(p->user, n, px, py, r, u, v);
+    }
+    for (int i = 0; i < n; i++)
+        p->film->samples[(size_t)py[i] * p->film->width + px[i]] += (uint32_t)(p->k1 - p->k0);
 }
 
 int render_samples_batch(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_batch_fn fn,

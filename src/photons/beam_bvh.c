@@ -751,33 +751,40 @@ static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
  * walked alone, so a batch reports exactly what the single queries report. Candidates
  * wait in a small queue per ray, their beams prefetched, so that the memory reads of
  * several candidates overlap. */
+struct batch_entry {
+    int node;
+    uint64_t rays; /* the rays that reach the node */
+};
+
 static void query_batch(const struct beam_bvh *t, const struct beam_query *q, int n_rays, beam_visit_fn visit,
                         void *const *ctx)
 {
     struct ray4 r[BEAM_BATCH];
-    int live = 0;
+    uint64_t live = 0;
     for (int i = 0; i < n_rays; i++) {
         r[i] = ray_of(t, &q[i]);
         if (q[i].s_max > 0)
-            live |= 1 << i;
+            live |= (uint64_t)1 << i;
     }
     if (!t->n_wide || !live)
         return;
-    int queue[BEAM_BATCH][QUEUE], nq[BEAM_BATCH] = {0};
-    /* stack entries: node index << 4 | the rays that reach the node */
-    int stack[WIDE_STACK], sp = 0;
-    stack[sp++] = live;
+    int queue[BEAM_BATCH][QUEUE], nq[BEAM_BATCH];
+    memset(nq, 0, sizeof nq);
+    struct batch_entry stack[WIDE_STACK];
+    int sp = 0;
+    stack[sp++] = (struct batch_entry){0, live};
     while (sp > 0) {
-        int top = stack[--sp], rays = top & 15;
-        const struct beam_bvh_wide *n = &t->wide[top >> 4];
-        int by_child[4] = {0, 0, 0, 0}, any = 0;
-        for (int i = 0; i < n_rays; i++)
-            if (rays >> i & 1) {
-                int hit = slab4(n, &r[i]);
-                any |= hit;
-                for (; hit; hit &= hit - 1)
-                    by_child[__builtin_ctz((unsigned)hit)] |= 1 << i;
-            }
+        struct batch_entry top = stack[--sp];
+        const struct beam_bvh_wide *n = &t->wide[top.node];
+        uint64_t by_child[4] = {0, 0, 0, 0};
+        int any = 0;
+        for (uint64_t rays = top.rays; rays; rays &= rays - 1) {
+            int i = __builtin_ctzll(rays);
+            int hit = slab4(n, &r[i]);
+            any |= hit;
+            for (; hit; hit &= hit - 1)
+                by_child[__builtin_ctz((unsigned)hit)] |= (uint64_t)1 << i;
+        }
         /* fetch every child that will be visited before working on the first */
         for (int h = any; h; h &= h - 1) {
             int k = __builtin_ctz((unsigned)h);
@@ -786,16 +793,18 @@ static void query_batch(const struct beam_bvh *t, const struct beam_query *q, in
             __builtin_prefetch(x);
             __builtin_prefetch(x + 64);
         }
+        /* interior children on the stack (walked in the order 3 .. 0), leaves now */
+        for (int k = 0; k < 4; k++)
+            if ((any >> k & 1) && n->child[k] >= 0)
+                stack[sp++] = (struct batch_entry){n->child[k], by_child[k]};
         for (; any; any &= any - 1) {
             int k = __builtin_ctz((unsigned)any);
-            if (n->child[k] >= 0) {
-                stack[sp++] = n->child[k] << 4 | by_child[k];
+            if (n->child[k] >= 0)
                 continue;
-            }
-            for (int i = 0; i < n_rays; i++) {
-                if (!(by_child[k] >> i & 1))
-                    continue;
-                const struct beam_bvh_packet *pk = &t->packets[-n->child[k] - 1];
+            const struct beam_bvh_packet *first = &t->packets[-n->child[k] - 1];
+            for (uint64_t rays = by_child[k]; rays; rays &= rays - 1) {
+                int i = __builtin_ctzll(rays);
+                const struct beam_bvh_packet *pk = first;
                 for (int j = 0; j < n->count[k]; j++, pk++) {
                     int c = candidates4(pk, &r[i], q[i].kind);
                     for (; c; c &= c - 1) {

@@ -128,7 +128,7 @@ void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_v
 /* n queries at once (ctx[i] for query i), BEAM_BATCH at a time walking the tree together:
  * the same hits, in the same order per query, as n calls of beam_bvh_query, for less
  * memory traffic when the rays are coherent (neighbouring pixels). */
-#define BEAM_BATCH 4
+#define BEAM_BATCH 64
 void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
                           void *const *ctx);
 /* Bytes held (capacity). */
