@@ -5,12 +5,16 @@
  * Prints, for 1 and 2 threads: seconds per iteration of the whole cube; the image means at
  * 6, 8 and 10 ns against the exact single scattering (tests/physics_util.c, equiangular
  * quadrature); seconds per iteration of one 0.1 ns gate at 8 ns (t_min 7.95, t_max 8.05,
- * 1 bin); the peak resident memory next to film + one iteration's beams and BVH.
+ * 1 bin); the peak resident memory of a render of the cube (2 threads, in a child process,
+ * less that of a 4 x 4 pixel render of 10 light paths: the libraries and the scene) next
+ * to film + one iteration's beams and BVH as the renderer holds them (capacities).
  * Usage: bench_peer [SCENE] [CSV] [ITERATIONS] */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cjson/cJSON.h>
 
@@ -42,6 +46,24 @@ static double render_time(const char *path, const char *const *set, int n_set, i
     return t;
 }
 
+/* Peak resident memory (KiB) of one render in a child process. */
+static long child_peak_kib(const char *path, const char *const *set, int n_set, int threads)
+{
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid == 0) {
+        ptpb_film *f;
+        render_time(path, set, n_set, threads, &f);
+        ptpb_film_destroy(f);
+        _exit(0);
+    }
+    int status;
+    struct rusage ru;
+    if (pid < 0 || wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        return -1;
+    return ru.ru_maxrss;
+}
+
 /* Mean over pixels and channels of bin j. */
 static double image_mean(const float *d, int w, int h, int bins, int j)
 {
@@ -61,6 +83,10 @@ int main(int argc, char **argv)
     snprintf(it, sizeof it, "integrator.iterations=%d", iterations);
     const char *cube[] = {it};
     const char *gate[] = {it, "transient.t_min=7.95", "transient.t_max=8.05", "transient.bins=1"};
+    /* the memory first, from a small process */
+    const char *tiny[] = {"integrator.iterations=1", "integrator.photons_per_iteration=10", "camera.resolution=[4,4]",
+                          "transient.bins=2"};
+    long peak_kib = child_peak_kib(path, cube, 1, 2), floor_kib = child_peak_kib(path, tiny, 4, 2);
     ptpb_scene *s;
     if (ptpb_scene_load(path, cube, 1, NULL, &s) != PTPB_OK) {
         fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());
@@ -98,9 +124,6 @@ int main(int argc, char **argv)
         ptpb_film_destroy(g);
     }
     printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
-    struct rusage ru;
-    getrusage(RUSAGE_SELF, &ru);
-    double peak = ru.ru_maxrss / 1024.0;
     /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it) */
     /* the scene's own light paths, R and T_1 (the renderer ends light paths at t_max + T_1) */
     const cJSON *ij = s->integrator.json;
@@ -117,11 +140,15 @@ int main(int argc, char **argv)
     struct beam_bvh bvh;
     beam_bvh_init(&bvh);
     beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, radius > 0 ? radius : 0.05, 2);
-    double film_mb = ((double)w * h * bins * 3 * sizeof(float) + (double)w * h * 3 * sizeof(double)) / 1048576.0;
-    double beams_mb = pt.beams.n * sizeof(struct beam) / 1048576.0, bvh_mb = beam_bvh_bytes(&bvh) / 1048576.0;
-    printf("peer memory: peak resident %.1f MiB; film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces, capacity) = "
-           "%.1f MiB\n",
-           peak, film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, film_mb + beams_mb + bvh_mb);
+    double film_mb = ptpb_scene_film_bytes(s) / 1048576.0;
+    double beams_mb = beam_arena_bytes(&pt.beams) / 1048576.0, bvh_mb = beam_bvh_bytes(&bvh) / 1048576.0;
+    double held = film_mb + beams_mb + bvh_mb, peak = (peak_kib - floor_kib) / 1024.0;
+    printf("peer memory: film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces) = %.1f MiB (capacities); peak "
+           "resident of the render (2 threads) %.1f MiB less %.1f MiB of a tiny render = %.1f MiB (%.3f x)\n",
+           film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, held, peak_kib / 1024.0, floor_kib / 1024.0, peak,
+           peak / held);
+    if (csv)
+        fprintf(csv, "peer_memory,%.1f,%.1f,%.4f\n", held, peak, peak / held);
     beam_bvh_fini(&bvh);
     photon_tracer_fini(&pt);
     if (csv)

@@ -117,6 +117,10 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
 #ifndef PIECE_R
 #define PIECE_R 8.0 /* piece length in radii (4: 1.6x the memory, no faster) */
 #endif
+/* Where piece j of a span [a, e] diced into m pieces of step (e - a) / m starts (the
+ * last one ends at e); the build and the queries compute it alike. */
+static inline double piece_t(double a, double step, int j) { return a + step * j; }
+
 static int pieces_of(const struct beam *b, double radius)
 {
     double n = ceil(b->length / (PIECE_R * radius));
@@ -433,6 +437,7 @@ static ptpb_status sort_beams(struct beam_bvh *t, size_t n)
             c->a = p->t0;
         if (p->j + 1 == p->m)
             c->e = p->t1;
+        c->step = (c->e - c->a) / c->m; /* as the build made it: both ends are set now */
     }
     for (size_t i = 0; i < t->n_packets; i++)
         for (int k = 0; k < 4 && t->packets[i].id[k] >= 0; k++) {
@@ -479,8 +484,9 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         struct beam tmp = *b;
         tmp.length = e - a;
         int m = pieces_of(&tmp, radius);
+        double step = (e - a) / m;
         for (int j = 0; j < m; j++) {
-            double t0 = a + (e - a) * j / m, t1 = j + 1 == m ? e : a + (e - a) * (j + 1) / m;
+            double t0 = piece_t(a, step, j), t1 = j + 1 == m ? e : piece_t(a, step, j + 1);
             t->pieces[k] = (struct beam_piece){(int)i, (short)j, (short)m, t0, t1};
             t->boxes[k] = piece_box(b, t0, t1, radius);
             const bbox *x = &t->boxes[k];
@@ -521,8 +527,8 @@ static inline struct piece piece_of(const struct beam_bvh *t, int id)
 {
     const struct beam_bvh_beam *c = &t->beams[id >> 4];
     int j = id & 15;
-    struct piece p = {c, c->a + (c->e - c->a) * j / c->m, 0, j + 1 == c->m};
-    p.t1 = p.last ? c->e : c->a + (c->e - c->a) * (j + 1) / c->m;
+    struct piece p = {c, piece_t(c->a, c->step, j), 0, j + 1 == c->m};
+    p.t1 = p.last ? c->e : piece_t(c->a, c->step, j + 1);
     return p;
 }
 

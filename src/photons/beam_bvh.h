@@ -33,11 +33,11 @@ struct beam_piece {
     double t0, t1;   /* the piece covers beam parameters [t0, t1) */
 };
 
-/* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces,
- * piece j covering [a + (e - a) j / m, a + (e - a) (j + 1) / m) (the last one to e). */
+/* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces of
+ * step (e - a) / m, piece j covering [a + step j, a + step (j + 1)) (the last one to e). */
 struct beam_bvh_beam {
     struct beam b;
-    double a, e;
+    double a, e, step;
     int m;
     int index;       /* in the beams the BVH was built over */
 };

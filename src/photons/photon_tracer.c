@@ -368,12 +368,16 @@ ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene 
     }
     if (oom)
         return error_set(PTPB_ERR_MEMORY, "out of memory storing photon beams (iteration %d)", iteration);
+    /* each chunk's blocks are given back once merged, so that the iteration's beams are
+     * held once while the BVH is built over them (the peak of an iteration) */
     for (int c = 0; c < pt->n_chunks; c++) {
         ptpb_status st = beam_arena_append(&pt->beams, &pt->chunks[c]);
         if (st == PTPB_OK)
             st = photon_arena_append(&pt->photons, &pt->photon_chunks[c]);
         if (st != PTPB_OK)
             return st;
+        beam_arena_fini(&pt->chunks[c]);
+        photon_arena_fini(&pt->photon_chunks[c]);
     }
     return PTPB_OK;
 }

@@ -37,7 +37,7 @@ struct photon_tracer {
     struct photon_settings set;
     struct beam_arena beams;    /* this iteration's beams, in path order */
     struct photon_arena photons; /* this iteration's surface photons, in path order */
-    struct beam_arena *chunks;  /* per-chunk scratch, kept across iterations */
+    struct beam_arena *chunks;  /* per-chunk scratch, freed once merged into beams */
     struct photon_arena *photon_chunks;
     int n_chunks;
     double *t_limit_ns;         /* per light: latest emission-relative time that can be seen */
