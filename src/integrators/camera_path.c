@@ -41,13 +41,19 @@ void camera_path_deposit(const struct cam *c, double opl, rgb v, int light)
     film_deposit(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile);
 }
 
-/* A density-estimate contribution: a pulse (histogram) or a temporal box of half-width T. */
+/* A density-estimate contribution: a pulse (histogram) or a temporal kernel of half-width
+ * T (the random numbers only where film_deposit_kernel samples an emission time: the box
+ * integrates every profile exactly). */
 void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light)
 {
     if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
-        double u1 = rng_uniform(c->r), u2 = rng_uniform(c->r);
-        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile, c->tkernel,
-                            c->T, u1, u2);
+        const struct emission_profile *p = &c->s->lights[light].profile;
+        double u1 = 0.5, u2 = 0.5;
+        if (c->tkernel != TEMPORAL_BOX && p->type == PROFILE_GAUSSIAN) {
+            u1 = rng_uniform(c->r);
+            u2 = rng_uniform(c->r);
+        }
+        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, p, c->tkernel, c->T, u1, u2);
         return;
     }
     camera_path_deposit(c, opl, v, light);
@@ -258,17 +264,19 @@ static int first_query(const struct cam *c, double u, double v, struct segment *
     return 1;
 }
 
-/* Sample k of up to 4 neighbouring pixels (render_samples_batch): their first segments
- * walk the BVH together (beam_bvh_query_batch: each sees the hits, in the order, of its
- * own query), then each path goes on alone. The same film as one sample at a time. */
+/* Sample k of the up to RENDER_BATCH pixels of a tile (render_samples_batch): their
+ * first segments walk the BVH together (beam_bvh_query_batch: each sees the hits, in the
+ * order, of its own query), then each path goes on alone. The same film as one sample at
+ * a time. */
+_Static_assert(RENDER_BATCH <= BEAM_BATCH, "a tile's first segments walk the BVH together");
 static void sample_batch(const void *user, int n, const int *px, const int *py, rng *r, const double *u,
                          const double *v)
 {
-    struct cam c[BEAM_BATCH];
-    struct segment g[BEAM_BATCH];
-    struct beam_query q[BEAM_BATCH];
-    struct first_segment f[BEAM_BATCH];
-    void *ctx[BEAM_BATCH];
+    struct cam c[RENDER_BATCH];
+    struct segment g[RENDER_BATCH];
+    struct beam_query q[RENDER_BATCH];
+    struct first_segment f[RENDER_BATCH];
+    void *ctx[RENDER_BATCH];
     int nq = 0;
     for (int i = 0; i < n; i++) {
         c[i] = *(const struct cam *)user;

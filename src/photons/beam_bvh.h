@@ -33,11 +33,11 @@ struct beam_piece {
     double t0, t1;   /* the piece covers beam parameters [t0, t1) */
 };
 
-/* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces,
- * piece j covering [a + (e - a) j / m, a + (e - a) (j + 1) / m) (the last one to e). */
+/* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces of
+ * step (e - a) / m, piece j covering [a + step j, a + step (j + 1)) (the last one to e). */
 struct beam_bvh_beam {
     struct beam b;
-    double a, e;
+    double a, e, step;
     int m;
     int index;       /* in the beams the BVH was built over */
 };
@@ -128,7 +128,7 @@ void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_v
 /* n queries at once (ctx[i] for query i), BEAM_BATCH at a time walking the tree together:
  * the same hits, in the same order per query, as n calls of beam_bvh_query, for less
  * memory traffic when the rays are coherent (neighbouring pixels). */
-#define BEAM_BATCH 4
+#define BEAM_BATCH 64
 void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
                           void *const *ctx);
 /* Bytes held (capacity). */
