@@ -46,12 +46,12 @@ static ptpb_scene *load_with(const char *fmt, const char *integrator, int spp)
 }
 
 /* Both methods on one scene (the format takes the integrator object and spp), compared
- * per pixel, per bin and in total. */
-static void against_path_tracer(const char *what, const char *fmt, int max_bounces, int spp_bd, int spp_pt,
-                                int runs)
+ * per pixel, per bin and in total; extra: more keys of the bdpt's integrator object. */
+static void against_path_tracer_with(const char *what, const char *fmt, int max_bounces, const char *extra,
+                                     int spp_bd, int spp_pt, int runs)
 {
     char ib[256], ip[256];
-    snprintf(ib, sizeof ib, "{\"type\": \"transient_bdpt\", \"max_bounces\": %d}", max_bounces);
+    snprintf(ib, sizeof ib, "{\"type\": \"transient_bdpt\", \"max_bounces\": %d%s}", max_bounces, extra);
     snprintf(ip, sizeof ip, "{\"type\": \"transient_path_tracer\", \"max_bounces\": %d}", max_bounces);
     ptpb_scene *sb = load_with(fmt, ib, spp_bd), *sp = load_with(fmt, ip, spp_pt);
     struct phys_stats a, b;
@@ -68,6 +68,12 @@ static void against_path_tracer(const char *what, const char *fmt, int max_bounc
     phys_stats_free(&b);
     ptpb_scene_destroy(sb);
     ptpb_scene_destroy(sp);
+}
+
+static void against_path_tracer(const char *what, const char *fmt, int max_bounces, int spp_bd, int spp_pt,
+                                int runs)
+{
+    against_path_tracer_with(what, fmt, max_bounces, "", spp_bd, spp_pt, runs);
 }
 
 /* ---------------------------------------------------------------- plane */
@@ -202,6 +208,85 @@ static void test_media(void)
                         quick ? 64 : 128, runs);
 }
 
+/* ---------------------------------------------------------------- equiangular */
+
+/* An infinite thin medium around a point light 0.6 m in front of the camera, seen from
+ * the side (single scattering: free flight rarely scatters near the light). */
+static const char *thin_fmt =
+    "{\"media\": [{\"name\": \"m\", \"type\": \"homogeneous\", \"sigma_s\": [0.05, 0.08, 0.03],"
+    " \"sigma_a\": [0.01, 0.005, 0.02], \"phase_function\": {\"type\": \"henyey_greenstein\", \"g\": 0.2}}],"
+    " \"primitives\": [{\"type\": \"point\", \"position\": [0.15, 0.05, 0.6], \"emission\": [2, 1, 3], \"medium\": \"m\"}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [6, 4], \"fov\": 40, \"medium\": \"m\","
+    "   \"transform\": {\"position\": [0, 0, 0], \"look_at\": [0, 0, 1], \"up\": [0, 1, 0]}},"
+    " \"integrator\": %s, \"renderer\": {\"spp\": %d},"
+    " \"transient\": {\"t_min\": 0, \"t_max\": 20, \"bins\": 40}}";
+
+/* A lambert plane in a thin fog, the light in the fog above it, 3 bounces. */
+static const char *thin_plane_fmt =
+    "{\"media\": [{\"name\": \"m\", \"type\": \"homogeneous\", \"sigma_s\": 0.03, \"sigma_a\": 0.01}],"
+    " \"bsdfs\": [{\"name\": \"white\", \"type\": \"lambert\", \"albedo\": [0.8, 0.5, 0.2]}],"
+    " \"primitives\": [{\"type\": \"quad\", \"bsdf\": \"white\", \"transform\": {\"scale\": 40}},"
+    "   {\"type\": \"point\", \"position\": [0.3, 0.4, -0.2], \"emission\": 2, \"medium\": \"m\"}],"
+    " \"camera\": {\"type\": \"pinhole\", \"resolution\": [6, 6], \"fov\": 60, \"medium\": \"m\","
+    "   \"transform\": {\"position\": [0.2, 1.5, 0.1], \"look_at\": [0, 0, 0], \"up\": [0, 0, -1]}},"
+    " \"integrator\": %s, \"renderer\": {\"spp\": %d},"
+    " \"transient\": {\"t_min\": 0, \"t_max\": 30, \"bins\": 30}}";
+
+/* Sum over cells of the squared standard error (the variance of the runs' mean image). */
+static double total_variance(const struct phys_stats *st)
+{
+    size_t n = (size_t)st->w * st->h * st->bins * 3;
+    double v = 0;
+    for (size_t i = 0; i < n; i++)
+        v += st->se[i] * st->se[i];
+    return v;
+}
+
+static void test_equiangular(void)
+{
+    int runs = 16, spp = quick ? 32 : 64;
+    /* unbiased: against the path tracer (whose medium NEE is equiangular too) and the closed form */
+    against_path_tracer("thin infinite medium, point light, single scattering, equiangular", thin_fmt, 1, spp,
+                        2 * spp, runs);
+    against_path_tracer("plane in a thin fog, point light, 3 bounces, equiangular", thin_plane_fmt, 3, 2 * spp,
+                        4 * spp, runs);
+    ptpb_scene *s = load_with(thin_fmt, "{\"type\": \"transient_bdpt\", \"max_bounces\": 1}", spp);
+    struct phys_stats on, off;
+    double t0 = render_now_seconds();
+    phys_render_stats(s, runs, 300, &on);
+    double t1 = render_now_seconds();
+    size_t cells = (size_t)on.w * on.h * on.bins * 3;
+    double *ref = malloc(cells * 8), *ref2 = malloc(cells * 8);
+    phys_single_scatter_reference(s, 6, 1500, NULL, ref);
+    phys_single_scatter_reference(s, 12, 3000, NULL, ref2);
+    int np = on.w * on.h * 3, *gp = malloc(cells * sizeof *gp);
+    double *pm = calloc(np, 8), *ps = calloc(np, 8), *pr = calloc(np, 8), *pq = calloc(np, 8);
+    for (size_t i = 0; i < cells; i++) {
+        int p = (int)(i / ((size_t)on.bins * 3)) * 3 + (int)(i % 3);
+        gp[i] = p;
+        pr[p] += ref2[i];
+        pq[p] += 2 * fabs(ref2[i] - ref[i]);
+    }
+    phys_group_stats(&on, gp, np, pm, ps);
+    CHECK(phys_compare("thin infinite medium, equiangular: per pixel vs closed form", pm, ps, pr, pq, np, 5.0, NULL) ==
+          0);
+    /* lower variance than free flight alone, at the same samples */
+    ptpb_scene *s0 = load_with(thin_fmt, "{\"type\": \"transient_bdpt\", \"max_bounces\": 1, \"equiangular\": false}",
+                               spp);
+    double t2 = render_now_seconds();
+    phys_render_stats(s0, runs, 300, &off);
+    double t3 = render_now_seconds();
+    double v_on = total_variance(&on), v_off = total_variance(&off);
+    printf("equiangular: thin medium, single scattering, %d spp x %d runs: variance of the mean image %.4g with "
+           "equiangular (%.2f s), %.4g free flight only (%.2f s): ratio %.3f, per unit time %.3f\n",
+           spp, runs, v_on, t1 - t0, v_off, t3 - t2, v_on / v_off, v_on * (t1 - t0) / (v_off * (t3 - t2)));
+    CHECK(v_on < 0.5 * v_off);
+    phys_compare_runs("thin infinite medium: free flight only vs equiangular", &off, &on, 0.0);
+    free(ref), free(ref2), free(gp), free(pm), free(ps), free(pr), free(pq);
+    phys_stats_free(&on), phys_stats_free(&off);
+    ptpb_scene_destroy(s), ptpb_scene_destroy(s0);
+}
+
 /* ---------------------------------------------------------------- glass, area and spot lights */
 
 /* %s: the glass sphere or nothing, then the spot light or nothing */
@@ -229,6 +314,23 @@ static void test_glass(void)
                         quick ? 256 : 512, runs);
     snprintf(fmt, sizeof fmt, glass_fmt, "", spot);
     against_path_tracer("plane, area and spot lights, 2 bounces", fmt, 2, quick ? 32 : 64, quick ? 32 : 64, runs);
+}
+
+/* ---------------------------------------------------------------- light subpaths */
+
+/* Several light subpaths per camera sample (the multi-sample power heuristic): the fog
+ * ball and the glass against the path tracer. */
+static void test_light_paths(void)
+{
+    int runs = 16;
+    against_path_tracer_with("plane through a ball of fog, 4 light subpaths per sample, 3 bounces", fog_fmt, 3,
+                             ", \"light_paths\": 4", quick ? 32 : 64, quick ? 64 : 128, runs);
+    char fmt[4096];
+    const char *sphere = ", {\"type\": \"sphere\", \"bsdf\": \"glass\","
+                         " \"transform\": {\"position\": [0.1, 0.45, 0.0], \"scale\": 0.2}}";
+    snprintf(fmt, sizeof fmt, glass_fmt, sphere, "");
+    against_path_tracer_with("plane, null-quad area light, glass sphere, 3 light subpaths per sample, 4 bounces", fmt,
+                             4, ", \"light_paths\": 3", 128, quick ? 256 : 512, runs);
 }
 
 /* ---------------------------------------------------------------- mirror */
@@ -425,7 +527,8 @@ int main(int argc, char **argv)
         const char *name;
         void (*fn)(void);
     } cases[] = {{"plane", test_plane}, {"furnace", test_furnace}, {"media", test_media},
-                 {"glass", test_glass}, {"mirror", test_mirror},   {"threads", test_threads}};
+                 {"glass", test_glass}, {"mirror", test_mirror},   {"threads", test_threads},
+                 {"equiangular", test_equiangular}, {"light_paths", test_light_paths}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         if (!only || strcmp(only, cases[i].name) == 0) {
             double t0 = render_now_seconds();

@@ -55,6 +55,7 @@
 
 #include "camera/camera.h"
 #include "camera/nlos.h"
+#include "core/params.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "core/status.h"
@@ -95,6 +96,9 @@ struct bdpt {
     int cap;                   /* vertices per subpath array: max vertices + 1 */
     int max_n;                 /* vertices per subpath: max_bounces + 1 (capped) */
     int rr_depth, unwarp;
+    int k;                     /* light subpaths per camera sample */
+    double inv_k;
+    int eq;                    /* equiangular medium vertices on camera subpaths */
 };
 
 /* One sample in flight. */
@@ -122,6 +126,9 @@ struct walker {
     struct spectral_throughput w;
     double pdf_dir; /* solid-angle pdf of d at the last vertex; 0 through a specular lobe */
     int camera;     /* 1: camera subpath (radiance), 0: light subpath (importance) */
+    const struct hit *start; /* nlos: the first hit, given (the sensor point), reached over
+                              * start_opl metres without a medium segment; else NULL */
+    double start_opl;
 };
 
 /* ---------------------------------------------------------------- densities */
@@ -199,33 +206,84 @@ static double pdf_area(const struct bdpt *b, const struct vertex *v, vec3 w_prev
     return pdf_dir_at(b, v, w_prev, w) * to_area(b, v->p, to) * flight(tr, to);
 }
 
-/* The densities that a connection rewrites (see mis_weight). */
+/* The densities that a connection rewrites (see mis_weight), and what the weights need
+ * besides the vertices. */
 struct rewrite {
     double y1, y2;   /* pdf_rev of y_{s-1}, y_{s-2} */
     double z1, z2;   /* pdf_rev of z_{t-1}, z_{t-2} */
     int light_delta; /* the path's light is a point or spot: no strategy can hit it */
+    double eq;       /* the path's equiangular strategy over its (s = 1) NEE strategy, 0 none */
+    int k;           /* light subpaths per camera sample */
 };
 
+/* Samples per camera sample of strategy (s, t): those that use the light subpath (s >= 2,
+ * or light tracing) are taken once per light subpath. */
+static double strategy_count(const struct rewrite *rw, int s, int t) { return s >= 2 || t == 1 ? rw->k : 1; }
+
 /* Power-heuristic weight of strategy (s, t) for the path y_0 .. y_{s-1} z_{t-1} .. z_0,
- * by the ratios p_j / p_s of the other strategies' densities. */
+ * by the ratios p_j / p_s of the other strategies' densities, each times its count n_j
+ * (the multi-sample power heuristic, (n_j p_j)^2 / sum_k (n_k p_k)^2). The equiangular
+ * strategy makes the vertex next to the light on the camera side like NEE's (s = 1)
+ * strategy, with rw->eq times its density. */
 static double mis_weight(const struct vertex *y, int s, const struct vertex *z, int t, const struct rewrite *rw)
 {
-    double sum = 1.0, r = 1.0;
-    for (int i = t - 1; i >= 1; i--) { /* the connection moves towards the camera */
+    double n = strategy_count(rw, s, t), sum = 1.0, r = 1.0, q;
+    for (int i = t - 1; i >= 1; i--) { /* the connection moves towards the camera: (s + t - i, i) */
         double rev = i == t - 1 ? rw->z1 : i == t - 2 ? rw->z2 : z[i].pdf_rev;
         r *= remap0(rev) / remap0(z[i].pdf_fwd);
-        if (!z[i].delta && !z[i - 1].delta)
-            sum += r * r;
+        if (!z[i].delta && !z[i - 1].delta) {
+            q = r * strategy_count(rw, s + t - i, i) / n;
+            sum += q * q;
+        }
     }
     r = 1.0;
-    for (int i = s - 1; i >= 0; i--) { /* towards the light */
+    for (int i = s - 1; i >= 0; i--) { /* towards the light: (i, s + t - i) */
         double rev = i == s - 1 ? rw->y1 : i == s - 2 ? rw->y2 : y[i].pdf_rev;
         r *= remap0(rev) / remap0(y[i].pdf_fwd);
         int prev_delta = i > 0 ? y[i - 1].delta : rw->light_delta;
-        if (!y[i].delta && !prev_delta)
-            sum += r * r;
+        if (!y[i].delta && !prev_delta) {
+            q = r * strategy_count(rw, i, s + t - i) / n;
+            sum += q * q;
+        }
+        if (i == 1 && rw->eq > 0) { /* the equiangular strategy, taken once */
+            q = r * rw->eq / n;
+            sum += q * q;
+        }
     }
+    if (s == 1 && rw->eq > 0)
+        sum += rw->eq * rw->eq / (n * n);
     return 1.0 / sum;
+}
+
+/* Equiangular sampling in the MIS weights. The strategy (strategy_equiangular) samples
+ * a distance along a camera medium segment towards a point, spot or laser light, joined
+ * to that light: the path's vertex x next to its light, seen from the vertex a after it
+ * on the camera side. Its density in the weights is a stand-in that depends on the path
+ * alone: equiangular on the half-line from a through x (the sampler uses the segment up
+ * to the next surface, a pdf that needs rays to evaluate); any such function, positive
+ * where the strategy can make the path, keeps the weights summing to 1. Returned: that
+ * density over the free-flight density of x from a (flight, over a segment of
+ * transmittance tr), 0 if the strategy cannot make the path. */
+static double eq_ratio(const struct bdpt *b, const struct vertex *x, vec3 a, rgb tr, int light)
+{
+    if (!b->eq || x->kind != VERTEX_MEDIUM || light < 0 || !light_is_delta(&b->s->lights[light]))
+        return 0.0;
+    vec3 d = v3_sub(x->p, a);
+    double t = v3_length(d), ff = flight(tr, x);
+    if (!(t > 0) || !(ff > 0))
+        return 0.0;
+    struct equiangular e;
+    equiangular_setup(&e, a, v3_scale(d, 1.0 / t), INFINITY, b->s->lights[light].position);
+    return equiangular_pdf(&e, t) / ff;
+}
+
+/* rw->eq of a path whose light subpath part y_0 .. y_{s-1} (s >= 2) is joined to the
+ * point `next` over a connection of transmittance tr. */
+static double eq_of_light_subpath(const struct sample *x, int s_, vec3 next, rgb tr)
+{
+    if (s_ == 2)
+        return eq_ratio(x->b, &x->y[1], next, tr, x->light);
+    return eq_ratio(x->b, &x->y[1], x->y[2].p, x->y[2].seg_tr, x->light);
 }
 
 /* ---------------------------------------------------------------- deposits */
@@ -289,26 +347,23 @@ static void strategy_emitter(struct sample *x, const struct walker *wk, const st
     e->seg_tr = cr->tr;
     e->pdf_fwd = wk->pdf_dir * to_area(x->b, prev->p, e) * flight(cr->tr, e);
     double opl = prev->opl + prev->delay + cr->opl, first = prev->first >= 0 ? prev->first : opl;
-    struct rewrite rw = {0, 0, 0, 0, 0};
+    struct rewrite rw = {0, 0, 0, 0, 0, 0.0, x->b->k};
     rw.z1 = scene_light_pmf(s, li) / s->shapes[l->shape].area;
     rw.z2 = emit_pdf_dir(l, h->n, e->wo) * to_area(x->b, h->p, prev) * flight(cr->tr, prev);
     double w = mis_weight(NULL, 0, x->z, x->nz + 1, &rw);
     deposit(x, unwarped(x, opl, first), rgb_scale(rgb_mul(wk->w.beta, le), w), li);
 }
 
-/* s = 1: next-event estimation from camera vertex z = z[nz - 1]. */
-static void strategy_nee(struct sample *x)
+/* s = 1: light li (picked with probability pmf) joined to camera vertex z = z[nz - 1]
+ * at a point drawn with u1 .. u3; eq: z is an equiangular vertex (strategy_equiangular),
+ * else next-event estimation from a sampled vertex. */
+static void connect_light(struct sample *x, int li, double pmf, const double u[3], int eq)
 {
     const struct ptpb_scene *s = x->b->s;
     const struct vertex *z = &x->z[x->nz - 1], *zp = &x->z[x->nz - 2];
-    double pmf;
-    int li = scene_pick_light(s, rng_uniform(x->r), &pmf);
-    double u1 = rng_uniform(x->r), u2 = rng_uniform(x->r), u3 = rng_uniform(x->r);
-    if (li < 0 || !(pmf > 0))
-        return;
     const struct light *l = &s->lights[li];
     struct light_sample ls;
-    if (!light_sample_from(l, s->shapes, z->p, u1, u2, u3, &ls))
+    if (!light_sample_from(l, s->shapes, z->p, u[0], u[1], u[2], &ls))
         return;
     rgb f = scatter_value(z, z->wo, ls.wi);
     if (rgb_is_black(f))
@@ -334,9 +389,24 @@ static void strategy_nee(struct sample *x)
     rw.z1 = emit * to_area(x->b, ls.p, z) * flight(tr, z);
     rw.z2 = pdf_area(x->b, z, ls.wi, zp, z->seg_tr);
     rw.light_delta = light_is_delta(l);
+    rw.eq = eq_ratio(x->b, z, zp->p, z->seg_tr, li);
+    rw.k = x->b->k;
     double w = mis_weight(&y0, 1, x->z, x->nz, &rw);
+    if (eq) /* the same path, by the equiangular strategy: rw.eq times NEE's density */
+        w *= rw.eq * rw.eq;
     rgb v = rgb_scale(rgb_mul(rgb_mul(z->thr, f), rgb_mul(ls.li, tr)), w / (pmf * rgb_avg(z->dpdf)));
     deposit(x, unwarped(x, z->opl + z->delay + opl_c, z->first), v, li);
+}
+
+/* s = 1: next-event estimation from camera vertex z[nz - 1]. */
+static void strategy_nee(struct sample *x)
+{
+    double pmf, u[3];
+    int li = scene_pick_light(x->b->s, rng_uniform(x->r), &pmf);
+    for (int k = 0; k < 3; k++)
+        u[k] = rng_uniform(x->r);
+    if (li >= 0 && pmf > 0)
+        connect_light(x, li, pmf, u, 0);
 }
 
 /* s >= 2, t >= 2: y[s - 1] joined to z = z[nz - 1]. */
@@ -365,9 +435,11 @@ static void strategy_connect(struct sample *x, int s_)
     rw.z1 = pdf_area(x->b, y, y->wo, z, tr);
     rw.z2 = pdf_area(x->b, z, v3_neg(w), zp, z->seg_tr);
     rw.light_delta = light_is_delta(&s->lights[x->light]);
+    rw.eq = eq_of_light_subpath(x, s_, z->p, tr);
+    rw.k = x->b->k;
     double mw = mis_weight(x->y, s_, x->z, x->nz, &rw);
     rgb v = rgb_mul(rgb_mul(x->le, rgb_mul(y->thr, z->thr)), rgb_mul(rgb_mul(fy, fz), tr));
-    v = rgb_scale(v, mw / (dist2 * rgb_avg(rgb_mul(y->dpdf, z->dpdf))));
+    v = rgb_scale(v, mw * x->b->inv_k / (dist2 * rgb_avg(rgb_mul(y->dpdf, z->dpdf))));
     double opl = y->opl + y->delay + opl_c + z->opl + z->delay;
     deposit(x, unwarped(x, opl, z->first), v, x->light);
 }
@@ -405,11 +477,13 @@ static void strategy_camera(struct sample *x, int s_)
     c.kind = VERTEX_CAMERA;
     c.p = cam->position;
     c.pdf_fwd = 1.0;
-    struct rewrite rw = {0, 0, 0, 0, light_is_delta(&s->lights[x->light])};
+    struct rewrite rw = {0, 0, 0, 0, light_is_delta(&s->lights[x->light]), 0.0, x->b->k};
     rw.y1 = we * to_area(x->b, cam->position, y) * flight(tr, y);
     rw.y2 = s_ >= 2 ? pdf_area(x->b, y, w, &x->y[s_ - 2], y->seg_tr) : 0.0;
+    if (s_ >= 2)
+        rw.eq = eq_of_light_subpath(x, s_, cam->position, tr);
     double mw = mis_weight(x->y, s_, &c, 1, &rw);
-    rgb v = rgb_scale(rgb_mul(f, tr), we * mw / (dist2 * rgb_avg(y->dpdf)));
+    rgb v = rgb_scale(rgb_mul(f, tr), we * mw * x->b->inv_k / (dist2 * rgb_avg(y->dpdf)));
     int px = (int)fx, py = (int)fy;
     px = px < cam->width ? px : cam->width - 1;
     py = py < cam->height ? py : cam->height - 1;
@@ -417,14 +491,71 @@ static void strategy_camera(struct sample *x, int s_)
     splat(x, px, py, x->b->unwarp ? opl - opl_c : opl, v);
 }
 
-/* All strategies that end at the new camera vertex z[nz - 1] (non-specular). */
+/* The strategies with a fresh light point that end at the new camera vertex z[nz - 1]
+ * (non-specular); those with the light subpaths come after the walk (connect_subpath). */
 static void connect_camera_vertex(struct sample *x)
 {
-    int t = x->nz, max_s = x->b->max_n + 1 - t; /* s + t - 2 <= max_bounces */
-    if (max_s >= 1)
+    if (x->b->max_n + 1 - x->nz >= 1) /* s + t - 2 <= max_bounces */
         strategy_nee(x);
-    for (int s_ = 2; s_ <= x->ny && s_ <= max_s; s_++)
-        strategy_connect(x, s_);
+}
+
+/* Every strategy with the light subpath y[0 .. ny): light tracing from each of its
+ * vertices (not for the nlos camera, whose sensor sees one point), and each vertex
+ * joined to each non-specular camera vertex. */
+static void connect_subpath(struct sample *x, int nz)
+{
+    if (!x->b->s->camera.nlos)
+        for (int s_ = 1; s_ <= x->ny && s_ <= x->b->max_n; s_++)
+            strategy_camera(x, s_);
+    for (int t = 2; t <= nz; t++) {
+        if (x->z[t - 1].delta)
+            continue;
+        x->nz = t;
+        for (int s_ = 2; s_ <= x->ny && s_ <= x->b->max_n + 1 - t; s_++)
+            strategy_connect(x, s_);
+    }
+}
+
+/* The equiangular strategy on the camera walk's medium segment (wk->o, wk->d, tmax) in
+ * medium m, crossed so far by cr since the last vertex z[n - 1]: a point, spot or laser
+ * light picked by power, a distance drawn with the equiangular pdf towards it (Kulla and
+ * Fajardo 2012, core/sampling.h, as the path tracer), a temporary vertex z[n] there
+ * joined to the light (connect_light). */
+static void strategy_equiangular(struct sample *x, const struct walker *wk, const struct crossing *cr,
+                                 const struct medium *m, double tmax, int n)
+{
+    const struct bdpt *b = x->b;
+    const struct ptpb_scene *s = b->s;
+    double pmf, u = 0, pdf_eq, zero[3] = {0, 0, 0};
+    int li = scene_pick_light(s, rng_uniform(x->r), &pmf);
+    u = rng_uniform(x->r);
+    if (li < 0 || !(pmf > 0) || !light_is_delta(&s->lights[li]))
+        return;
+    struct equiangular e;
+    equiangular_setup(&e, wk->o, wk->d, tmax, s->lights[li].position);
+    double tx = equiangular_sample(&e, u, &pdf_eq);
+    if (!(pdf_eq > 0) || !(tx < tmax))
+        return;
+    const struct vertex *prev = &x->z[n - 1];
+    struct vertex *v = &x->z[n];
+    memset(v, 0, sizeof *v);
+    v->kind = VERTEX_MEDIUM;
+    v->p = v3_madd(wk->o, wk->d, tx);
+    v->m = m;
+    v->wo = v3_neg(wk->d);
+    v->reg = wk->reg;
+    v->light = -1;
+    rgb tr = medium_transmittance(m, tx);
+    v->seg_tr = rgb_mul(cr->tr, tr);
+    /* not a free flight: every channel has the same pdf here, dpdf stays */
+    v->thr = rgb_scale(rgb_mul(wk->w.thr, rgb_mul(tr, medium_sigma_s_at(m, v->p))), 1.0 / pdf_eq);
+    v->dpdf = wk->w.dpdf;
+    v->opl = prev->opl + prev->delay + cr->opl + wk->reg.eta * tx;
+    v->first = prev->first >= 0 ? prev->first : v->opl;
+    v->delay = units_ns_to_opl(medium_sample_delay_ns(m, x->r));
+    v->pdf_fwd = wk->pdf_dir * to_area(b, prev->p, v) * flight(v->seg_tr, v);
+    x->nz = n + 1;
+    connect_light(x, li, pmf, zero, 1);
 }
 
 /* ---------------------------------------------------------------- random walks */
@@ -470,11 +601,15 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
     struct crossing cr = {rgb_gray(1.0), 0.0};
     for (int guard = 0; guard < 100000; guard++) {
         struct hit h;
-        int hit = geometry_intersect(s->geometry, wk->o, wk->d, 0.0, INFINITY, &h);
+        const struct hit *start = wk->start;
+        wk->start = NULL;
+        int hit = start ? (h = *start, 1) : geometry_intersect(s->geometry, wk->o, wk->d, 0.0, INFINITY, &h);
         double tmax = hit ? h.t : INFINITY;
-        /* a medium segment: free flight */
-        if (wk->reg.medium >= 0) {
+        /* a medium segment: equiangular towards a light, then free flight */
+        if (wk->reg.medium >= 0 && !start) {
             const struct medium *m = &s->media[wk->reg.medium];
+            if (wk->camera && b->eq && *n < b->max_n && medium_scatters(m))
+                strategy_equiangular(x, wk, &cr, m, tmax, *n);
             struct medium_sample_spectral ms;
             struct medium_ray ray = {wk->o, wk->d, tmax};
             medium_sample_flight(m, &ray, wk->w.hero, x->r, &ms);
@@ -512,7 +647,7 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
         }
         if (!hit)
             return;
-        cr.opl += wk->reg.eta * h.t;
+        cr.opl += start ? wk->start_opl : wk->reg.eta * h.t;
         const struct shape *sh = &s->shapes[h.shape];
         const struct bsdf *bs = &s->bsdfs[sh->bsdf];
         if (wk->camera && sh->light >= 0) {
@@ -628,14 +763,72 @@ static int emit(struct sample *x, struct walker *wk)
     wk->reg = y->reg;
     wk->pdf_dir = pdf_dir;
     wk->camera = 0;
+    wk->start = NULL;
+    wk->start_opl = 0;
     return 1;
 }
 
-/* One camera sample of pixel (px, py) (render_samples). */
+/* The camera subpath of pixel (px, py), with the strategies that end at each of its
+ * vertices with a fresh light point (s = 0, s = 1, equiangular); returns its vertex
+ * count. The nlos camera's starts at the pixel's sensor point on the wall, seen from
+ * sensor_origin (a delta direction: z_0 counts as specular), reached after the last
+ * leg's optical length (or 0), as the path tracer's. */
+static int camera_subpath(struct sample *x, double u_hero, double u, double v)
+{
+    const struct ptpb_scene *s = x->b->s;
+    const struct camera *cam = &s->camera;
+    const struct nlos_camera *nl = cam->nlos;
+    struct vertex *z0 = &x->z[0];
+    memset(z0, 0, sizeof *z0);
+    z0->kind = VERTEX_CAMERA;
+    z0->p = cam->position;
+    z0->reg.medium = cam->medium;
+    z0->reg.eta = region_medium_eta(s, cam->medium);
+    z0->thr = z0->dpdf = z0->seg_tr = rgb_gray(1.0);
+    z0->first = -1;
+    z0->pdf_fwd = 1.0;
+    z0->light = -1;
+    x->nz = 1;
+    struct walker wc;
+    spectral_init(&wc.w, u_hero);
+    wc.o = cam->position;
+    wc.reg = z0->reg;
+    wc.camera = 1;
+    wc.start = NULL;
+    wc.start_opl = 0;
+    struct hit sensor;
+    if (nl) {
+        size_t k = (size_t)x->py * nl->res[0] + x->px;
+        sensor = (struct hit){nl->dist[k], nl->points[k], nl->normals[k], nl->shapes[k], 0};
+        z0->delta = 1;
+        wc.d = v3_normalize(v3_sub(sensor.p, nl->sensor_origin));
+        wc.pdf_dir = 0.0;
+        wc.start = &sensor;
+        wc.start_opl = nl->sensor_opl[k];
+    } else {
+        wc.d = camera_ray_dir(cam, x->px, x->py, u, v);
+        wc.pdf_dir = camera_pdf_dir(cam, wc.d);
+    }
+    int nz = 1;
+    walk(x, x->z, &nz, &wc);
+    return nz;
+}
+
+/* One camera sample of pixel (px, py) (render_samples): the camera subpath, then k light
+ * subpaths (one hero channel for all), each with every strategy that uses it. */
 static void trace(const void *user, int px, int py, rng *r, double u, double v)
 {
     const struct bdpt *b = user;
-    const struct ptpb_scene *s = b->s;
+    const struct nlos_camera *nl = b->s->camera.nlos;
+    struct ptpb_scene own;
+    struct bdpt own_b;
+    if (nl && nl->scan == NLOS_CONFOCAL) { /* the pixel's own laser spot is the only light */
+        own = *b->s;
+        own.lights = &nl->spots[(size_t)py * nl->res[0] + px];
+        own_b = *b;
+        own_b.s = &own;
+        b = &own_b;
+    }
     int tid = omp_get_thread_num();
     struct sample x;
     x.b = b;
@@ -648,39 +841,33 @@ static void trace(const void *user, int px, int py, rng *r, double u, double v)
     x.ny = x.nz = 0;
     x.light = -1;
     double u_hero = rng_uniform(r);
-    /* the light subpath, and light tracing from each of its vertices */
-    struct walker wk;
-    spectral_init(&wk.w, u_hero);
-    if (emit(&x, &wk)) {
+    int nz = camera_subpath(&x, u_hero, u, v);
+    for (int k = 0; k < b->k; k++) {
+        struct walker wk;
+        spectral_init(&wk.w, u_hero);
+        x.ny = 0;
+        if (!emit(&x, &wk))
+            continue;
         x.ny = 1;
         walk(&x, x.y, &x.ny, &wk);
-        for (int s_ = 1; s_ <= x.ny && s_ <= b->max_n; s_++)
-            strategy_camera(&x, s_);
+        connect_subpath(&x, nz);
     }
-    /* the camera subpath, with the strategies that end at each of its vertices */
-    const struct camera *cam = &s->camera;
-    struct vertex *z0 = &x.z[0];
-    memset(z0, 0, sizeof *z0);
-    z0->kind = VERTEX_CAMERA;
-    z0->p = cam->position;
-    z0->reg.medium = cam->medium;
-    z0->reg.eta = region_medium_eta(s, cam->medium);
-    z0->thr = z0->dpdf = z0->seg_tr = rgb_gray(1.0);
-    z0->first = -1;
-    z0->pdf_fwd = 1.0;
-    x.nz = 1;
-    struct walker wc;
-    spectral_init(&wc.w, u_hero);
-    wc.o = cam->position;
-    wc.d = camera_ray_dir(cam, px, py, u, v);
-    wc.reg = z0->reg;
-    wc.pdf_dir = camera_pdf_dir(cam, wc.d);
-    wc.camera = 1;
-    int nz = 1;
-    walk(&x, x.z, &nz, &wc);
 }
 
 /* ---------------------------------------------------------------- passes */
+
+/* Keys of "transient_bdpt" (besides max_bounces, rr_depth):
+ *   light_paths  int in [1, 65536]  1     light subpaths per camera sample, each joined to
+ *                                         the whole camera subpath (and light traced)
+ *   equiangular  bool               true  also equiangular medium vertices on the camera
+ *                                         subpath, joined to point, spot and laser lights
+ */
+static const char *const keys[] = {"light_paths", "equiangular", NULL};
+
+/* Parsed once, at scene load (parse), and kept as scene->integrator.settings. */
+struct bdpt_settings {
+    int light_paths, equiangular;
+};
 
 /* Add the pass's splats to the film (scaled by n_p / (L / P), see the header) and clear
  * them. n0: each pixel's sample count before the pass. */
@@ -742,9 +929,7 @@ static void release(struct bdpt *b, int threads)
 static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const struct render_context *ctx)
 {
     int threads = ctx->threads > 0 ? ctx->threads : 1;
-    if (s->camera.nlos)
-        return error_set(PTPB_ERR_SCENE, "%s: camera: transient_bdpt does not support the nlos camera yet; use "
-                         "transient_path_tracer or a photon method", s->path);
+    const struct bdpt_settings *o = s->integrator.settings;
     /* The MIS densities use the segments' transmittance, which grids only estimate
      * (ratio tracking): weights from random estimates would not sum to 1. */
     for (int i = 0; i < s->n_media; i++)
@@ -763,6 +948,9 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     b.cap = b.max_n + 1;
     b.rr_depth = s->integrator.rr_depth;
     b.unwarp = film->unwarp;
+    b.k = o->light_paths;
+    b.inv_k = 1.0 / o->light_paths;
+    b.eq = o->equiangular;
     size_t px = (size_t)film->width * film->height;
     b.splat = calloc((size_t)threads, sizeof *b.splat);
     b.scratch = malloc((size_t)threads * 2 * b.cap * sizeof *b.scratch);
@@ -782,7 +970,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     film_setting_number(film, "max_bounces", s->integrator.max_bounces);
     film_setting_number(film, "rr_depth", s->integrator.rr_depth);
     film_setting_string(film, "temporal_kernel", "histogram");
-    film_setting_string(film, "medium_vertices", "free_flight");
+    film_setting_string(film, "medium_vertices", o->equiangular ? "free_flight+equiangular" : "free_flight");
+    film_setting_number(film, "light_paths", o->light_paths);
     film_setting_string(film, "mis", "power");
     struct pass_user pu = {&b, ctx, film, n0, threads};
     st = render_spp(ctx, film, s->renderer.spp, pass_fn, &pu);
@@ -791,10 +980,32 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     return st;
 }
 
+/* The scene loader's hook (integrator_desc.parse): the settings, once. */
+static ptpb_status parse(const struct ptpb_scene *s, void **out)
+{
+    struct bdpt_settings *o = malloc(sizeof *o);
+    if (!o)
+        return error_set(PTPB_ERR_MEMORY, "%s: out of memory", s->path);
+    struct params p;
+    params_init(&p, s->integrator.json, s->path, "integrator");
+    ptpb_status st = params_int(&p, "light_paths", 1, 1, &o->light_paths);
+    if (st == PTPB_OK && o->light_paths > 65536)
+        st = params_error(&p, "light_paths", "expected at most 65536 light subpaths per camera sample, got %d",
+                          o->light_paths);
+    if (st == PTPB_OK)
+        st = params_bool(&p, "equiangular", 1, &o->equiangular);
+    if (st != PTPB_OK) {
+        free(o);
+        return st;
+    }
+    *out = o;
+    return PTPB_OK;
+}
+
 const struct integrator_desc integrator_transient_bdpt = {
     "transient_bdpt",
     "bidirectional transient path tracer: every (s, t) strategy incl. light tracing, power-heuristic MIS",
-    NULL,
+    keys,
     render,
-    NULL,
+    parse,
 };
