@@ -19,6 +19,7 @@
 #include "check.h"
 #include "core/units.h"
 #include "core/vec.h"
+#include "integrators/integrator.h"
 #include "physics_util.h"
 
 #define RHO_W 0.7
@@ -222,12 +223,61 @@ static void photons(int quick, int fog)
     free(a), free(b);
 }
 
-int main(void)
+/* transient_bdpt (the sensor point as a delta camera, the laser spot as a Lambertian
+ * point light): against the closed form for both scans in vacuum, and against the path
+ * tracer in fog: single scan with first_and_last_legs, confocal from 1 ns on (a
+ * confocal capture in fog diverges at t -> 0: the light that the fog right at the spot
+ * sends back to it, as the 1 / r^2 of both legs). */
+static void bdpt(int quick)
+{
+    const char *bd = "{\"type\": \"transient_bdpt\", \"max_bounces\": 2}";
+    const char *scans[2] = {"single", "confocal"};
+    for (int k = 0; k < 2; k++) {
+        char *json = scene_json(scans[k], bd, quick ? 512 : 1024, 0), what[64];
+        ptpb_scene *s = phys_load(json, NULL, 0);
+        struct phys_stats st;
+        double t0 = render_now_seconds();
+        phys_render_stats(s, 16, 31, &st);
+        snprintf(what, sizeof what, "bdpt, %s (%.1f s)", scans[k], render_now_seconds() - t0);
+        against_reference(what, &st, k == 1);
+        phys_stats_free(&st);
+        ptpb_scene_destroy(s);
+        free(json);
+    }
+    const char *bd3 = "{\"type\": \"transient_bdpt\", \"max_bounces\": 3}";
+    const char *pt3 = "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}";
+    for (int k = 0; k < 2; k++) {
+        const char *const window[2][3] = {{"transient.t_min=0", "transient.t_max=40", "transient.bins=80"},
+                                          {"transient.t_min=1", "transient.t_max=21", "transient.bins=50"}};
+        char *a = scene_json_fog(scans[k], bd3, quick ? 256 : 512, k == 0, 1);
+        char *b = scene_json_fog(scans[k], pt3, quick ? 512 : 1024, k == 0, 1);
+        ptpb_scene *sa = phys_load(a, window[k], 3), *sb = phys_load(b, window[k], 3);
+        struct phys_stats ra, rb;
+        double t0 = render_now_seconds();
+        phys_render_stats(sa, 8, 41, &ra);
+        double t1 = render_now_seconds();
+        phys_render_stats(sb, 8, 51, &rb);
+        char what[160];
+        snprintf(what, sizeof what, "bdpt vs path tracer, fog, %s%s (%.1f s, %.1f s)", scans[k],
+                 k ? ", from 1 ns" : ", first and last legs", t1 - t0, render_now_seconds() - t1);
+        phys_compare_runs(what, &ra, &rb, 0.0);
+        phys_stats_free(&ra), phys_stats_free(&rb);
+        ptpb_scene_destroy(sa), ptpb_scene_destroy(sb);
+        free(a), free(b);
+    }
+}
+
+int main(int argc, char **argv)
 {
     int quick = check_quick();
+    if (argc > 1 && strcmp(argv[1], "bdpt") == 0) { /* only this case */
+        bdpt(quick);
+        return check_summary("test_nlos");
+    }
     closed_form(quick);
     legs();
     photons(quick, 0);
     photons(quick, 1);
+    bdpt(quick);
     return check_summary("test_nlos");
 }
