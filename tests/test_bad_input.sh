@@ -42,6 +42,8 @@ expect_bad unknown_bsdf_type.json "bsdfs[1].type" '"plastic"' "lambert, mirror, 
 expect_bad unknown_primitive_type.json "primitives[1].type" '"disk"' "quad, sphere, cube, mesh, point, spot"
 expect_bad wrong_value_type.json "camera.fov" 'expected a number, got "abc"'
 expect_bad final_gathering_not_bool.json "integrator.final_gathering" 'expected true or false, got "yes"'
+expect_bad bdpt_light_paths_zero.json "integrator.light_paths" "got 0"
+expect_bad bdpt_equiangular_not_bool.json "integrator.equiangular" "expected true or false, got 1"
 expect_bad missing_bsdf_name.json 'primitives[3].bsdf: no bsdf named "foo"'
 expect_bad missing_medium_name.json 'primitives[1].ext_medium: no medium named "smoke"'
 expect_bad missing_mesh.json "primitives[0].file" "no_such_mesh.obj" "No such file"
