@@ -1,19 +1,24 @@
 /* bdpt.c - "transient_bdpt", a bidirectional transient path tracer (Veach 1997, ch. 10;
  * Lafortune and Willems 1993), the reference for light seen through specular chains.
  *
- * Each camera sample traces one light subpath y_0 .. y_{s-1} (a light picked by power,
- * a point on it, an emitted direction) and one camera subpath z_0 .. z_{t-1} (z_0 the
- * pinhole). Vertices are non-null surface hits (lambert, mirror, dielectric) and medium
- * scattering points, the latter by free-flight sampling driven by the sample's hero
- * colour channel (one channel for both subpaths; media/spectral.h): equiangular
- * sampling is not a strategy here. Null boundaries are not vertices: they switch the
+ * Each camera sample traces one camera subpath z_0 .. z_{t-1} (z_0 the pinhole) and then
+ * k = light_paths light subpaths y_0 .. y_{s-1} (a light picked by power, a point on it,
+ * an emitted direction), one after the other in the same scratch array. Vertices are
+ * non-null surface hits (lambert, mirror, dielectric) and medium scattering points, the
+ * latter by free-flight sampling driven by the sample's hero colour channel (one channel
+ * for all subpaths; media/spectral.h). Null boundaries are not vertices: they switch the
  * region and the walk goes on, and connections pass them (transport_shadow). Every
  * strategy (s, t) of a path with s + t - 2 <= max_bounces scattering events is used:
  *   s = 0: the camera subpath hits an area light (null or lambert emitters);
  *   s = 1: next-event estimation, a fresh light point (light_sample_from) joined to z_{t-1};
+ *   equiangular: on each medium segment of the camera subpath, a distance drawn towards
+ *          a point, spot or laser light (Kulla and Fajardo 2012, core/sampling.h, as the
+ *          path tracer) and that temporary vertex joined to the light (an s = 1 strategy);
  *   t = 1: light tracing, y_{s-1} joined to the pinhole and splatted to the pixel that
  *          sees it (camera_raster, importance camera_pdf_dir), into per-thread films;
  *   s, t >= 2: y_{s-1} joined to z_{t-1} by a shadow ray.
+ * s = 0, s = 1 and equiangular run during the camera walk, once; the rest once per light
+ * subpath, each scaled by 1 / k.
  * A connection needs both end vertices non-specular; paths through specular vertices
  * are found only by the strategies that sample across them (a point light seen in a
  * mirror: light tracing alone).
@@ -26,7 +31,11 @@
  * connect at a specular vertex or reach a point light are left out), as in pbrt-v3's
  * scheme. The densities include a free-flight factor (channel average of transmittance,
  * times sigma_t at a medium vertex): a proxy, like leaving out Russian roulette; any
- * weights that sum to 1 over the strategies keep the estimate unbiased.
+ * weights that sum to 1 over the strategies keep the estimate unbiased. With k light
+ * subpaths it is the multi-sample power heuristic, (n_j p_j)^2 / sum (n_i p_i)^2, n = k
+ * for the strategies that use a light subpath. The equiangular strategy adds one term,
+ * its density of the vertex next to a delta light over the free-flight one (eq_ratio:
+ * a stand-in that depends on the path alone).
  *
  * Spectral MIS: both subpaths follow one hero channel; a strategy's value is the two
  * subpaths' channel-independent throughputs times the connection, over the channel
@@ -41,9 +50,16 @@
  * out the camera's optical path to the first non-specular vertex from the camera (for
  * t = 1 the connection itself; for s = 0 through specular chains the light).
  *
+ * The nlos camera (camera/nlos.h): z_0 is sensor_origin, its direction a delta towards
+ * the pixel's sensor point z_1 on the wall (so no light tracing, and z_1's forward
+ * density counts as 1), reached after the last leg's optical length (or 0) with no
+ * medium on that leg, as in the path tracer; confocal: the pixel's own laser spot is the
+ * only light (the scene is copied per sample with that light).
+ *
  * Light tracing normalisation: splats of a pass are added to pixel p scaled by
- * n_p / (L / P): n_p camera samples taken at p in the pass, L light paths traced, P
- * pixels; 1 when the pass completes, and still unbiased for a pass cut by a timeout.
+ * n_p / (L / P): n_p camera samples taken at p in the pass, L camera samples (each with
+ * its k light subpaths, the splats scaled by 1 / k), P pixels; 1 when the pass
+ * completes, and still unbiased for a pass cut by a timeout.
  * Determinism: every sample draws from its own stream; the splats of one pass are summed
  * per thread, so images agree across thread counts up to float rounding in those sums.
  * Vertices per subpath are capped at 4096 (max_bounces beyond that is truncated).
