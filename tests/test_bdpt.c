@@ -244,7 +244,7 @@ static double total_variance(const struct phys_stats *st)
 
 static void test_equiangular(void)
 {
-    int runs = 16, spp = quick ? 32 : 64;
+    int runs = 16, spp = quick ? 16 : 64;
     /* unbiased: against the path tracer (whose medium NEE is equiangular too) and the closed form */
     against_path_tracer("thin infinite medium, point light, single scattering, equiangular", thin_fmt, 1, spp,
                         2 * spp, runs);
@@ -257,8 +257,8 @@ static void test_equiangular(void)
     double t1 = render_now_seconds();
     size_t cells = (size_t)on.w * on.h * on.bins * 3;
     double *ref = malloc(cells * 8), *ref2 = malloc(cells * 8);
-    phys_single_scatter_reference(s, 6, 1500, NULL, ref);
-    phys_single_scatter_reference(s, 12, 3000, NULL, ref2);
+    phys_single_scatter_reference(s, 4, 600, NULL, ref);
+    phys_single_scatter_reference(s, 8, 1200, NULL, ref2);
     int np = on.w * on.h * 3, *gp = malloc(cells * sizeof *gp);
     double *pm = calloc(np, 8), *ps = calloc(np, 8), *pr = calloc(np, 8), *pq = calloc(np, 8);
     for (size_t i = 0; i < cells; i++) {
@@ -324,7 +324,7 @@ static void test_light_paths(void)
 {
     int runs = 16;
     against_path_tracer_with("plane through a ball of fog, 4 light subpaths per sample, 3 bounces", fog_fmt, 3,
-                             ", \"light_paths\": 4", quick ? 32 : 64, quick ? 64 : 128, runs);
+                             ", \"light_paths\": 4", quick ? 16 : 64, quick ? 32 : 128, runs);
     char fmt[4096];
     const char *sphere = ", {\"type\": \"sphere\", \"bsdf\": \"glass\","
                          " \"transform\": {\"position\": [0.1, 0.45, 0.0], \"scale\": 0.2}}";

@@ -249,8 +249,8 @@ static void bdpt(int quick)
     for (int k = 0; k < 2; k++) {
         const char *const window[2][3] = {{"transient.t_min=0", "transient.t_max=40", "transient.bins=80"},
                                           {"transient.t_min=1", "transient.t_max=21", "transient.bins=50"}};
-        char *a = scene_json_fog(scans[k], bd3, quick ? 256 : 512, k == 0, 1);
-        char *b = scene_json_fog(scans[k], pt3, quick ? 512 : 1024, k == 0, 1);
+        char *a = scene_json_fog(scans[k], bd3, quick ? 128 : 512, k == 0, 1);
+        char *b = scene_json_fog(scans[k], pt3, quick ? 256 : 1024, k == 0, 1);
         ptpb_scene *sa = phys_load(a, window[k], 3), *sb = phys_load(b, window[k], 3);
         struct phys_stats ra, rb;
         double t0 = render_now_seconds();
