@@ -9,7 +9,8 @@
  * (qerr from halving it), deposited into the film's bins. The path tracer's per-pixel and
  * per-bin sums must match it within 5 standard errors over independent runs, for a single
  * and a confocal scan; the photon method (surface photons at the wall from the laser spot)
- * must match the path tracer on the same single capture; first_and_last_legs shifts every
+ * must match the path tracer on the same single capture, and on a confocal capture in fog
+ * (each scan point with light paths of its own); first_and_last_legs shifts every
  * pixel's response by its two legs exactly; and a point off the wall is a scene error. */
 #include <math.h>
 #include <stdio.h>
@@ -222,6 +223,47 @@ static void photons(int quick, int fog)
     free(a), free(b);
 }
 
+/* A confocal scan with the photon method: every scan point traces its own light paths
+ * from its own spot (integrators/confocal_photons.c), against the path tracer's confocal
+ * capture, with the wall's front in fog. The window starts at 0.6 ns: a confocal bin from
+ * t = 0 holds the fog's divergent backscatter at the spot (docs/nlos.md), which the path
+ * tracer cannot estimate with finite variance. Tolerances as in the single scan's test:
+ * 5 standard errors (8 runs each) plus 3 % for the surface kernel. Then the same render
+ * with 1 and 2 threads must be the same film. */
+static void photons_confocal(int quick)
+{
+    const char *const window[] = {"transient.t_min=0.6", "transient.bins=57"};
+    char *a = scene_json_fog("confocal", "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
+                             quick ? 512 : 2048, 0, 1);
+    char method[256];
+    snprintf(method, sizeof method,
+             "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3, \"iterations\": %d,"
+             " \"photons_per_iteration\": %d, \"time_bandwidth\": 0, \"surface_radius\": 0.04}",
+             quick ? 1 : 2, quick ? 8000 : 16000);
+    char *b = scene_json_fog("confocal", method, 1, 0, 1);
+    ptpb_scene *sa = phys_load(a, window, 2), *sb = phys_load(b, window, 2);
+    struct phys_stats ra, rb;
+    phys_render_stats(sa, 8, 300, &ra);
+    phys_render_stats(sb, 8, 400, &rb);
+    phys_compare_runs("confocal photon beams vs path tracer, fog", &rb, &ra, 0.03);
+    phys_stats_free(&ra), phys_stats_free(&rb);
+    /* the scan points are dealt out to the threads: the same film with 1 and 2 */
+    ptpb_render_options o;
+    ptpb_render_options_default(&o);
+    o.quiet = 1;
+    ptpb_film *f[2];
+    for (int k = 0; k < 2; k++) {
+        o.threads = k + 1;
+        CHECK(ptpb_render(sb, &o, &f[k]) == PTPB_OK);
+    }
+    int w, h, bins;
+    ptpb_film_dims(f[0], &w, &h, &bins);
+    CHECK(memcmp(ptpb_film_data(f[0]), ptpb_film_data(f[1]), sizeof(float) * w * h * bins * 3) == 0);
+    ptpb_film_destroy(f[0]), ptpb_film_destroy(f[1]);
+    ptpb_scene_destroy(sa), ptpb_scene_destroy(sb);
+    free(a), free(b);
+}
+
 int main(void)
 {
     int quick = check_quick();
@@ -229,5 +271,6 @@ int main(void)
     legs();
     photons(quick, 0);
     photons(quick, 1);
+    photons_confocal(quick);
     return check_summary("test_nlos");
 }

@@ -15,7 +15,8 @@
  * does: beams after k events are used by camera paths with s specular events when
  * k + 1 + s <= max_bounces. Unwarp leaves out the camera part of the time. The nlos
  * camera's path is its sensor point alone (a diffuse wall point: NEE and surface photons
- * there; confocal scans are refused by the photon methods at load). */
+ * there; in a confocal scan c->s has the scan point's own laser spot as its light and
+ * c->grid that spot's photons, integrators/confocal_photons.c). */
 #include <math.h>
 
 #include "camera/nlos.h"
@@ -260,6 +261,8 @@ static void trace_camera(const struct cam *c, double u, double v, const struct f
             return;
     }
 }
+
+void camera_path_trace(const struct cam *c, double u, double v) { trace_camera(c, u, v, NULL); }
 
 /* The first segment's query of a camera sample, exactly as trace_camera would make it
  * (guard 0: the camera's region, opl 0, no events; the flight drawn first); 0 if that

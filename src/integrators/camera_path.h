@@ -93,6 +93,11 @@ void camera_path_deposit(const struct cam *c, double opl, rgb v, int light);
  * temporal kernel of half-width T (two numbers from c->r). */
 void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light);
 
+/* One camera sample of pixel (c->px, c->py), offset (u, v) in the pixel, drawing from
+ * c->r, against c's beams and photons (what camera_path_pass does per sample; the nlos
+ * confocal driver, integrators/confocal_photons.c, calls it per scan point). */
+void camera_path_trace(const struct cam *c, double u, double v);
+
 /* Camera samples k0 .. k1 of every pixel against base's beams and photons (render_samples;
  * base is copied per sample). Returns 1 if stopped. */
 int camera_path_pass(const struct cam *base, const struct render_context *ctx, int k0, int k1);

@@ -76,6 +76,11 @@
  * (final_gathering): see the key; no light is counted twice (area lights hit by the gather
  * ray are left out: NEE or the caustic photons at the first vertex took them).
  *
+ * The nlos camera (camera/nlos.h): its path is the sensor point on the wall (NEE and the
+ * surface photons there). A confocal scan has its laser at each scan point, so each scan
+ * point traces photons_per_iteration light paths of its own per iteration and only its
+ * own sensor point gathers them (confocal_photons.c, in place of the photon pass, BVH and
+ * camera pass here).
  * Files: this one is the settings and the progressive driver of the three methods; the
  * camera paths are camera_path.c, and each kernel is one file in kernels/ behind
  * kernels/kernel.h (beam_beam_1d.c, beam_beam_2d.c, point_beam_2d.c,
@@ -91,6 +96,7 @@
 #include "film/film.h"
 #include "film/temporal.h"
 #include "integrators/camera_path.h"
+#include "integrators/confocal_photons.h"
 #include "integrators/integrator.h"
 #include "integrators/kernels/kernel.h"
 #include "photons/beam_bvh.h"
@@ -318,10 +324,6 @@ static ptpb_status parse_settings(const struct ptpb_scene *s, enum pb_method met
     }
     if (!(o->radius > 0))
         return params_error(&p, "radius", "must be > 0 metres, got %g", o->radius);
-    if (s->camera.nlos && s->camera.nlos->scan == NLOS_CONFOCAL)
-        return error_set(PTPB_ERR_SCENE, "%s: camera.scan: \"confocal\" is not supported by %s (it would take one "
-                         "photon pass per scan point); use scan \"single\" or transient_path_tracer / ptpt", s->path,
-                         method_names[method]);
     if (!(o->surface_radius > 0))
         return params_error(&p, "surface_radius", "must be > 0 metres, got %g", o->surface_radius);
     if (!(o->alpha > 0 && o->alpha < 1))
@@ -409,12 +411,22 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     beam_bvh_init(&bvh);
     struct photon_grid grid;
     photon_grid_init(&grid);
+    /* a confocal nlos scan: light paths per scan point (confocal_photons.c) */
+    struct confocal_photons confocal = {0};
+    int is_confocal = s->camera.nlos && s->camera.nlos->scan == NLOS_CONFOCAL;
+    if (is_confocal && (st = confocal_photons_init(&confocal, &pt, s, ctx)) != PTPB_OK) {
+        photon_tracer_fini(&pt);
+        return st;
+    }
     struct progressive sched, sched_s;
     double beta_t = set->time_bandwidth > 0 ? set->beta_t : 0.0;
     /* variance per iteration ~ 1/R (1D) or 1/R^2 (2D): R^dim shrinks as (i + alpha)/(i + 1) */
     double beta_r = estimator_kernel_beta_r(set->kernel, beta_t);
     progressive_init(&sched, set->radius, set->time_bandwidth, set->alpha, beta_r, beta_t);
     record_settings(film, s, set, beta_r, beta_t);
+    if (is_confocal) /* photons_per_iteration light paths from each scan point's spot */
+        film_setting_number(film, "light_paths_per_iteration",
+                            (double)set->photons * s->camera.nlos->res[0] * s->camera.nlos->res[1]);
     /* the 2D surface kernel: R_s^2 takes the share of R */
     double beta_r_s = estimator_kernel_beta_r(set->surface, beta_t);
     progressive_init(&sched_s, set->surface_radius, 0.0, set->alpha, beta_r_s, 0.0);
@@ -449,21 +461,28 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
                 progressive_advance(&sched);
                 progressive_advance(&sched_s);
             }
-            if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
-                break;
             time_window_set_bandwidth(&win, sched.T);
-            if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads,
-                                           time_window_span, &win)) != PTPB_OK)
-                break;
-            if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
-                break;
             base.R = sched.R;
             base.R_s = sched_s.R;
             base.T = sched.T;
             base.camera_opl_max = film->unwarp || !cut_chords ? INFINITY : win.camera_opl_hi;
             base.short_rays = set->short_rays;
-            /* a stop inside the pass leaves part of this iteration in the film */
-            stopped = partial = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
+            if (is_confocal) {
+                /* each scan point's photons, traced and gathered point by point */
+                stopped = partial = confocal_photons_pass(&confocal, &base, it, set->spp, &st);
+                if (st != PTPB_OK)
+                    break;
+            } else {
+                if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
+                    break;
+                if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads,
+                                               time_window_span, &win)) != PTPB_OK)
+                    break;
+                if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
+                    break;
+                /* a stop inside the pass leaves part of this iteration in the film */
+                stopped = partial = camera_path_pass(&base, ctx, it * set->spp, (it + 1) * set->spp);
+            }
             if (!stopped) {
                 film->units_done++;
                 render_iteration_done(ctx, film, it + 1);
@@ -478,6 +497,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
 out:
     beam_bvh_fini(&bvh);
     photon_grid_fini(&grid);
+    confocal_photons_fini(&confocal);
     photon_tracer_fini(&pt);
     return st;
 }

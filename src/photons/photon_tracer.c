@@ -377,3 +377,17 @@ ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene 
     }
     return PTPB_OK;
 }
+
+ptpb_status photon_tracer_trace_paths(const struct photon_tracer *pt, const struct ptpb_scene *s, int iteration,
+                                      uint64_t stream, int j0, int j1, struct beam_arena *beams,
+                                      struct photon_arena *photons)
+{
+    uint64_t seed = rng_hash64(rng_hash64(pt->set.seed ^ 0x70686f746f6e2d73ULL) ^ rng_hash64(stream));
+    struct tracer t = {pt, s, NULL, beams, photons, 0, pt->set.max_bounces - 1};
+    for (int j = j0; j < j1 && !t.oom; j++) {
+        rng r = rng_make(seed, (uint64_t)iteration, (uint64_t)j);
+        t.r = &r;
+        trace_path(&t);
+    }
+    return t.oom ? PTPB_ERR_MEMORY : PTPB_OK;
+}

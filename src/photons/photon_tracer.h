@@ -51,6 +51,18 @@ void photon_tracer_fini(struct photon_tracer *pt);
 /* Reset the arenas and trace iteration `iteration` (0-based) with `threads` threads;
  * pt->beams and pt->photons then hold its beams and surface photons. Thread safe against nothing else on pt. */
 ptpb_status photon_tracer_run(struct photon_tracer *pt, const struct ptpb_scene *s, int iteration, int threads);
+/* Light paths j0 .. j1 - 1 of stream `stream` of iteration `iteration`, traced on the
+ * calling thread and appended (not reset) to beams and photons: path j draws from
+ * rng_make(photon seed of (render seed, stream), iteration, j), so a stream's paths do
+ * not depend on how the caller chunks or schedules them. Fluxes are divided by
+ * pt->set.paths as in photon_tracer_run. s may differ from the scene of
+ * photon_tracer_init in its lights only (the nlos confocal scan: the scan point's own
+ * laser spot, same light count). Reads pt only: thread safe across calls with distinct
+ * arenas. PTPB_ERR_MEMORY if an arena cannot grow, with no message (error_set's message is
+ * per thread and this may run on a worker: the caller sets it). */
+ptpb_status photon_tracer_trace_paths(const struct photon_tracer *pt, const struct ptpb_scene *s, int iteration,
+                                      uint64_t stream, int j0, int j1, struct beam_arena *beams,
+                                      struct photon_arena *photons);
 /* Bytes held by all arenas (capacity). */
 size_t photon_tracer_bytes(const struct photon_tracer *pt);
 
