@@ -5,7 +5,8 @@
 # grids (Sx, Sy, 3) on the wall, confocal laser grid = sensor grid, single (1, 1, 3),
 # delta_t and t_start in metres; bad nlos cameras give one message with exit code 2.
 # Without HDF5 in the build the capture checks are skipped (ptpb warns that it is not
-# written). `ptpb backproject` finds a hidden patch within 5 cm.
+# written). The photon method's confocal capture has the same layout. `ptpb backproject`
+# finds a hidden patch within 5 cm, also in the photon method's confocal capture.
 . "$(dirname "$0")/lib.sh" test_nlos_capture "$@"
 
 bad=tests/scenes/bad
@@ -22,7 +23,6 @@ expect_bad() {
 expect_bad nlos_grid_off_wall.json "camera.grid" "sensor point [0, 0]" "not on a surface"
 expect_bad nlos_grid_beyond_wall.json "camera.grid" "hits nothing"
 expect_bad nlos_laser_off_wall.json "camera.laser_point" "not on a surface"
-expect_bad nlos_confocal_photons.json "camera.scan" "confocal" "progressive_photon_beams"
 expect_bad nlos_missing_grid.json "camera.grid" "missing"
 expect_bad nlos_bad_resolution.json "camera.grid.resolution" "[4, 0.5]"
 expect_bad nlos_bad_scan.json "camera.scan" '"raster"'
@@ -48,12 +48,18 @@ scene() {
 JSON
 }
 
-for scan in confocal single; do
-  for legs in false true; do
-    d=$tmp/$scan-$legs
+# the photon method's confocal capture (light paths per scan point) in the same layout
+pb=(--set integrator.type=progressive_photon_beams --set integrator.iterations=1
+    --set integrator.photons_per_iteration=4000)
+for case in confocal-false confocal-true single-false single-true confocal-false-pb; do
+    scan=${case%%-*} legs=${case#*-}
+    legs=${legs%-pb}
+    d=$tmp/$case
     scene $scan $legs >"$tmp/$scan-$legs.json"
-    run render "$tmp/$scan-$legs.json" -o "$d" --no-progress --threads 2
-    [ "$rc" = 0 ] && ok || fail "render $scan $legs: $err"
+    extra=()
+    [ "$case" = confocal-false-pb ] && extra=("${pb[@]}")
+    run render "$tmp/$scan-$legs.json" -o "$d" --no-progress --threads 2 "${extra[@]}"
+    [ "$rc" = 0 ] && ok || fail "render $case: $err"
     if [ ! -f "$d/capture.hdf5" ]; then
       if printf '%s' "$err" | grep -q "built without HDF5"; then
         echo "test_nlos_capture: SKIP capture.hdf5 checks ($scan): ptpb built without HDF5"
@@ -68,7 +74,7 @@ for scan in confocal single; do
       [ "$(stat -c %a "$d/capture.hdf5")" = 644 ] && ok || fail "capture.hdf5 has mode $(stat -c %a "$d/capture.hdf5")"
     fi
     contains "capture.hdf5" "$out" "the render's summary"
-    $py - "$d" "$scan" "$legs" <<'PY' && ok || fail "capture.hdf5 checks ($scan, legs $legs)"
+    $py - "$d" "$scan" "$legs" <<'PY' && ok || fail "capture.hdf5 checks ($case)"
 import json, sys
 import h5py, numpy as np, yaml
 d, scan, legs = sys.argv[1], sys.argv[2], sys.argv[3] == "true"
@@ -116,7 +122,6 @@ else:
     assert L.shape == (1, 1, 3) and np.allclose(L[0, 0], [-0.2, 0.1, 0], atol=1e-5), L
     assert raw["laser_grid_normals"].shape == (1, 1, 3)
 PY
-  done
 done
 
 # same seed, same capture whatever the thread count (confocal: a light per pixel)
@@ -125,10 +130,18 @@ cmp -s "$tmp/threads1/transient.npy" "$tmp/confocal-false/transient.npy" && ok |
   fail "confocal capture differs between --threads 1 and 2"
 
 # ptpb backproject: a 16 x 16 capture of the patch (centre (0.1, 0.05, 0.8)), confocal and
-# single; the centroid of the filtered volume above half its maximum within 5 cm of it
-for scan in confocal single; do
-  scene $scan false | sed -e 's/"resolution": \[6, 5\]/"resolution": [16, 16]/' -e 's/"t_max": 41, "bins": 80/"t_max": 21, "bins": 160/' >"$tmp/bp-$scan.json"
-  run render "$tmp/bp-$scan.json" -o "$tmp/bp-$scan" --no-progress --quiet --threads 2
+# single, and confocal with the photon method (its own light paths per scan point); the
+# centroid of the filtered volume above half its maximum within 5 cm of it
+for scan in confocal single confocal-pb; do
+  extra=()
+  # PTPB_QUICK (the sanitizer build): a quarter of the light paths (1M)
+  pb_paths=10000 pb_iterations=2
+  [ "${PTPB_QUICK:-0}" != 0 ] && pb_paths=4000 pb_iterations=1
+  [ $scan = confocal-pb ] && extra=(--set integrator.type=progressive_photon_beams
+                                    --set integrator.iterations=$pb_iterations
+                                    --set integrator.photons_per_iteration=$pb_paths)
+  scene ${scan%-pb} false | sed -e 's/"resolution": \[6, 5\]/"resolution": [16, 16]/' -e 's/"t_max": 41, "bins": 80/"t_max": 21, "bins": 160/' >"$tmp/bp-$scan.json"
+  run render "$tmp/bp-$scan.json" -o "$tmp/bp-$scan" --no-progress --quiet --threads 2 "${extra[@]}"
   [ "$rc" = 0 ] && ok || fail "render bp-$scan: $err"
   run backproject "$tmp/bp-$scan" --bounds -0.6,-0.5,0.3,0.6,0.5,1.3 --voxel 0.02
   [ "$rc" = 0 ] && ok || fail "backproject $scan: $err"
