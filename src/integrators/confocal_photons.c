@@ -46,6 +46,7 @@ struct confocal_scratch {
     struct photon_arena chunk;   /* a chunk's surface photons */
     struct photon_arena kept;    /* the scan point's photons within R_s of it */
     struct photon_grid grid;
+    double kept_total;           /* photons kept over the render, for meta.json */
 };
 
 ptpb_status confocal_photons_init(struct confocal_photons *cp, struct photon_tracer *pt, const struct ptpb_scene *s,
@@ -113,6 +114,7 @@ static ptpb_status trace_point(const struct confocal_photons *cp, const struct p
             *q = *p;
         }
     }
+    sc->kept_total += (double)sc->kept.n;
     return PTPB_OK;
 }
 
@@ -144,6 +146,14 @@ static ptpb_status scan_point(const struct confocal_photons *cp, const struct ca
     }
     film->samples[k] += (uint32_t)spp;
     return PTPB_OK;
+}
+
+double confocal_photons_kept(const struct confocal_photons *cp)
+{
+    double n = 0;
+    for (int i = 0; cp->scratch && i < cp->threads; i++)
+        n += cp->scratch[i].kept_total;
+    return n;
 }
 
 int confocal_photons_pass(struct confocal_photons *cp, const struct cam *base, int iteration, int spp,

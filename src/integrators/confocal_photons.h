@@ -34,5 +34,7 @@ void confocal_photons_fini(struct confocal_photons *cp);
  * PTPB_ERR_MEMORY (with its message) if an arena could not grow. */
 int confocal_photons_pass(struct confocal_photons *cp, const struct cam *base, int iteration, int spp,
                           ptpb_status *st);
+/* The photons kept (within R_s of their scan point) so far, over all points. */
+double confocal_photons_kept(const struct confocal_photons *cp);
 
 #endif

@@ -475,8 +475,9 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
             } else {
                 if ((st = photon_tracer_run(&pt, s, it, ctx->threads)) != PTPB_OK)
                     break;
-                if ((st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R, ctx->threads,
-                                               time_window_span, &win)) != PTPB_OK)
+                /* an nlos camera's path is its wall point: no segment gathers beams */
+                if (!s->camera.nlos && (st = beam_bvh_build_spans(&bvh, pt.beams.beams, pt.beams.n, sched.R,
+                                                                  ctx->threads, time_window_span, &win)) != PTPB_OK)
                     break;
                 if ((st = photon_grid_build(&grid, pt.photons.photons, pt.photons.n, sched_s.R)) != PTPB_OK)
                     break;
@@ -494,6 +495,8 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     }
     progress_end(&prog, done);
     film_setting_number(film, "iterations_done", (double)film->units_done);
+    if (is_confocal) /* the surface photons that landed within R_s of their own scan point */
+        film_setting_number(film, "photons_kept", confocal_photons_kept(&confocal));
 out:
     beam_bvh_fini(&bvh);
     photon_grid_fini(&grid);
