@@ -9,7 +9,8 @@
  * radius_depth_m, radius_pixels, time_bandwidth_bins):
  *   iterations             int >= 1    16      progressive iterations (renderer.spp unused);
  *                                              with renderer.timeout: until the timeout
- *   photons_per_iteration  int >= 1    10000   light paths M traced per iteration
+ *   photons_per_iteration  int >= 1    10000   light paths M traced per iteration (a confocal
+ *                                              nlos scan: per scan point, confocal_photons.c)
  *   spp_per_iteration      int >= 1    1       camera samples per pixel per iteration
  *   kernel                 string      "1d"    "1d" = beam x beam 1D, box K1 = 1/(2R);
  *                                              "2d" = beam x beam 2D, box K2 = 1/(pi R^2)
