@@ -227,12 +227,13 @@ static void photons(int quick, int fog)
  * from its own spot (integrators/confocal_photons.c), against the path tracer's confocal
  * capture, with the wall's front in fog. The window starts at 0.6 ns: a confocal bin from
  * t = 0 holds the fog's divergent backscatter at the spot (docs/nlos.md), which the path
- * tracer cannot estimate with finite variance. Tolerances as in the single scan's test:
+ * tracer cannot estimate with finite variance; 19 bins of 0.6 ns, so that most runs see
+ * every bin (PTPB_QUICK too). Tolerances as in the single scan's test:
  * 5 standard errors (8 runs each) plus 3 % for the surface kernel. Then the same render
  * with 1 and 2 threads must be the same film. */
 static void photons_confocal(int quick)
 {
-    const char *const window[] = {"transient.t_min=0.6", "transient.bins=57"};
+    const char *const window[] = {"transient.t_min=0.6", "transient.bins=19"};
     char *a = scene_json_fog("confocal", "{\"type\": \"transient_path_tracer\", \"max_bounces\": 3}",
                              quick ? 512 : 2048, 0, 1);
     char method[256];
@@ -247,7 +248,11 @@ static void photons_confocal(int quick)
     phys_render_stats(sb, 8, 400, &rb);
     phys_compare_runs("confocal photon beams vs path tracer, fog", &rb, &ra, 0.03);
     phys_stats_free(&ra), phys_stats_free(&rb);
-    /* the scan points are dealt out to the threads: the same film with 1 and 2 */
+    /* the scan points are dealt out to the threads: the same film with 1 and 2 (2000
+     * paths per point) */
+    ptpb_scene_destroy(sb);
+    const char *const few[] = {"transient.t_min=0.6", "transient.bins=19", "integrator.photons_per_iteration=2000"};
+    sb = phys_load(b, few, 3);
     ptpb_render_options o;
     ptpb_render_options_default(&o);
     o.quiet = 1;
@@ -258,6 +263,10 @@ static void photons_confocal(int quick)
     }
     int w, h, bins;
     ptpb_film_dims(f[0], &w, &h, &bins);
+    double sum = 0;
+    for (size_t i = 0; i < (size_t)w * h * bins * 3; i++)
+        sum += ptpb_film_data(f[0])[i];
+    CHECK(sum > 0);
     CHECK(memcmp(ptpb_film_data(f[0]), ptpb_film_data(f[1]), sizeof(float) * w * h * bins * 3) == 0);
     ptpb_film_destroy(f[0]), ptpb_film_destroy(f[1]);
     ptpb_scene_destroy(sa), ptpb_scene_destroy(sb);
