@@ -533,18 +533,19 @@ static void connect_subpath(struct sample *x, int nz)
 }
 
 /* The equiangular strategy on the camera walk's medium segment (wk->o, wk->d, tmax) in
- * medium m, crossed so far by cr since the last vertex z[n - 1]: a point, spot or laser
+ * the walker's medium, crossed so far by cr since the last vertex z[n - 1]: a point, spot or laser
  * light picked by power, a distance drawn with the equiangular pdf towards it (Kulla and
  * Fajardo 2012, core/sampling.h, as the path tracer), a temporary vertex z[n] there
  * joined to the light (connect_light). */
-static void strategy_equiangular(struct sample *x, const struct walker *wk, const struct crossing *cr,
-                                 const struct medium *m, double tmax, int n)
+static void strategy_equiangular(struct sample *x, const struct walker *wk, const struct crossing *cr, double tmax,
+                                 int n)
 {
     const struct bdpt *b = x->b;
     const struct ptpb_scene *s = b->s;
-    double pmf, u = 0, pdf_eq, zero[3] = {0, 0, 0};
+    const struct medium *m = &s->media[wk->reg.medium];
+    double pmf, pdf_eq, zero[3] = {0, 0, 0};
     int li = scene_pick_light(s, rng_uniform(x->r), &pmf);
-    u = rng_uniform(x->r);
+    double u = rng_uniform(x->r);
     if (li < 0 || !(pmf > 0) || !light_is_delta(&s->lights[li]))
         return;
     struct equiangular e;
@@ -625,7 +626,7 @@ static void walk(struct sample *x, struct vertex *path, int *n, struct walker *w
         if (wk->reg.medium >= 0 && !start) {
             const struct medium *m = &s->media[wk->reg.medium];
             if (wk->camera && b->eq && *n < b->max_n && medium_scatters(m))
-                strategy_equiangular(x, wk, &cr, m, tmax, *n);
+                strategy_equiangular(x, wk, &cr, tmax, *n);
             struct medium_sample_spectral ms;
             struct medium_ray ray = {wk->o, wk->d, tmax};
             medium_sample_flight(m, &ray, wk->w.hero, x->r, &ms);
