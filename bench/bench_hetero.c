@@ -20,7 +20,13 @@
 static ptpb_scene *load(const char *path, const char *const *sets, int n)
 {
     ptpb_scene *s;
-    if (ptpb_scene_load(path, sets, n, NULL, &s) != PTPB_OK) {
+    /* the bench scene reads scenes/smoke_plume.vol, outside bench/scenes/ */
+    ptpb_load_options o;
+    ptpb_load_options_default(&o);
+    o.overrides = sets;
+    o.n_overrides = n;
+    o.allow_outside = 1;
+    if (ptpb_scene_load_with(path, NULL, &o, &s) != PTPB_OK) {
         fprintf(stderr, "bench_hetero: %s\n", ptpb_error_message());
         exit(2);
     }
