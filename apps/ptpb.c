@@ -770,14 +770,6 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
         ro.on_progress = progress_bar_report;
         ro.user = &bar;
     }
-    if (!c->quiet && par_rank() == 0) {
-        int w, h, bins;
-        ptpb_scene_film_dims(scene, &w, &h, &bins);
-        size_t bytes = ptpb_scene_film_bytes(scene);
-        if (bytes != SIZE_MAX)
-            fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", w, h, bins,
-                    (double)bytes / 1048576.0);
-    }
     install_stop_signals();
     /* rank 0 writes DIR: it is created, checked and locked before the render starts, and
      * stays locked until the outputs are written (or the process ends) */
@@ -807,6 +799,15 @@ static int run_render(const struct cli *c, ptpb_scene *scene, char *cmdline)
     if (rc) {
         ptpb_output_dir_close(dir);
         return rc;
+    }
+    /* the render starts here (after the output directory's checks and the resume) */
+    if (!c->quiet && par_rank() == 0) {
+        int w, h, bins;
+        ptpb_scene_film_dims(scene, &w, &h, &bins);
+        size_t bytes = ptpb_scene_film_bytes(scene);
+        if (bytes != SIZE_MAX)
+            fprintf(stderr, "ptpb: film %d x %d pixels x %d bins x RGB (double sums): %.1f MiB\n", w, h, bins,
+                    (double)bytes / 1048576.0);
     }
     ptpb_error_clear();
     ptpb_status st = ptpb_render(scene, &ro, &film);
