@@ -25,7 +25,6 @@
  * held. The cost is Sx Sy M light paths per iteration. */
 #include "integrators/confocal_photons.h"
 
-#include <omp.h>
 #include <stdlib.h>
 
 #include "camera/nlos.h"
@@ -156,34 +155,33 @@ double confocal_photons_kept(const struct confocal_photons *cp)
     return n;
 }
 
+struct point_loop {
+    struct confocal_photons *cp;
+    const struct cam *base;
+    int iteration, spp;
+    int oom; /* a scan point ran out of memory */
+};
+
+static int point_item(void *user, int k, int thread)
+{
+    struct point_loop *l = user;
+    if (scan_point(l->cp, l->base, l->iteration, l->spp, (size_t)k, &l->cp->scratch[thread]) == PTPB_OK)
+        return 0;
+    /* the message is set by the caller, on this thread; a worker's would stay pending */
+    if (thread != 0)
+        ptpb_error_clear();
+#pragma omp atomic write
+    l->oom = 1;
+    return 1;
+}
+
 int confocal_photons_pass(struct confocal_photons *cp, const struct cam *base, int iteration, int spp,
                           ptpb_status *st)
 {
     const struct nlos_camera *n = base->s->camera.nlos;
-    int count = n->res[0] * n->res[1], stop = 0, oom = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(cp->threads)
-    for (int k = 0; k < count; k++) {
-        int skip;
-#pragma omp atomic read
-        skip = stop;
-        if (skip)
-            continue;
-        if (render_should_stop(cp->ctx)) {
-#pragma omp atomic write
-            stop = 1;
-            continue;
-        }
-        if (scan_point(cp, base, iteration, spp, (size_t)k, &cp->scratch[omp_get_thread_num()]) != PTPB_OK) {
-            /* the message is set below, on this thread; a worker's would stay pending */
-            if (omp_get_thread_num() != 0)
-                ptpb_error_clear();
-#pragma omp atomic write
-            oom = 1;
-#pragma omp atomic write
-            stop = 1;
-        }
-    }
-    if (oom) {
+    struct point_loop l = {cp, base, iteration, spp, 0};
+    int stop = render_items(cp->ctx, cp->threads, n->res[0] * n->res[1], point_item, &l);
+    if (l.oom) {
         *st = error_set(PTPB_ERR_MEMORY, "%s: out of memory storing the photons of a confocal scan point "
                         "(iteration %d)", base->s->path, iteration);
         return 1;

@@ -66,6 +66,13 @@ ptpb_status render_spp(const struct render_context *ctx, struct ptpb_film *film,
  * progress bar (prog may be NULL). Returns 1 if stopped early. */
 struct progress;
 typedef void (*render_tile_fn)(void *user, int x0, int y0, int x1, int y1);
+
+/* The parallel loop under render_tiles (and the confocal scan points): fn(user, i,
+ * thread) for i in [0, n) on `threads` threads, dynamic schedule, one item at a time,
+ * until all are done, render_should_stop says stop, or an fn returns nonzero (then the
+ * items not yet started are skipped). Returns 1 if stopped early. */
+typedef int (*render_item_fn)(void *user, int i, int thread);
+int render_items(const struct render_context *ctx, int threads, int n, render_item_fn fn, void *user);
 int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
                  struct progress *prog, double *done, double work_per_pixel);
 

@@ -236,35 +236,54 @@ int render_round_end(const struct render_context *ctx, struct ptpb_film *film, i
 #define TILE 8
 _Static_assert(TILE * TILE <= RENDER_BATCH, "a batch holds a whole tile");
 
-int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
-                 struct progress *prog, double *done, double work_per_pixel)
+int render_items(const struct render_context *ctx, int threads, int n, render_item_fn fn, void *user)
 {
-    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE, tiles = tx * ty;
     int stop = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(ctx->threads)
-    for (int i = 0; i < tiles; i++) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int i = 0; i < n; i++) {
         int stop_now;
 #pragma omp atomic read
         stop_now = stop;
         if (stop_now)
             continue;
-        if (render_should_stop(ctx)) {
+        if (render_should_stop(ctx) || fn(user, i, omp_get_thread_num())) {
 #pragma omp atomic write
             stop = 1;
-            continue;
         }
-        int x0 = (i % tx) * TILE, y0 = (i / tx) * TILE;
-        int x1 = x0 + TILE < w ? x0 + TILE : w, y1 = y0 + TILE < h ? y0 + TILE : h;
-        fn(user, x0, y0, x1, y1);
-        if (done) {
-            double add = (double)(x1 - x0) * (y1 - y0) * work_per_pixel;
-#pragma omp atomic
-            *done += add;
-        }
-        if (prog && done && omp_get_thread_num() == 0)
-            progress_update(prog, *done);
     }
     return stop;
+}
+
+struct tile_loop {
+    int w, h, tx;
+    render_tile_fn fn;
+    void *user;
+    struct progress *prog;
+    double *done, work_per_pixel;
+};
+
+static int tile_item(void *user, int i, int thread)
+{
+    const struct tile_loop *t = user;
+    int x0 = (i % t->tx) * TILE, y0 = (i / t->tx) * TILE;
+    int x1 = x0 + TILE < t->w ? x0 + TILE : t->w, y1 = y0 + TILE < t->h ? y0 + TILE : t->h;
+    t->fn(t->user, x0, y0, x1, y1);
+    if (t->done) {
+        double add = (double)(x1 - x0) * (y1 - y0) * t->work_per_pixel;
+#pragma omp atomic
+        *t->done += add;
+    }
+    if (t->prog && t->done && thread == 0)
+        progress_update(t->prog, *t->done);
+    return 0;
+}
+
+int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn fn, void *user,
+                 struct progress *prog, double *done, double work_per_pixel)
+{
+    int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE;
+    struct tile_loop t = {w, h, tx, fn, user, prog, done, work_per_pixel};
+    return render_items(ctx, ctx->threads, tx * ty, tile_item, &t);
 }
 
 void progress_begin(struct progress *p, double total, const char *unit, int enabled)
