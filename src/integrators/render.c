@@ -283,7 +283,13 @@ int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn 
 {
     int tx = (w + TILE - 1) / TILE, ty = (h + TILE - 1) / TILE;
     struct tile_loop t = {w, h, tx, fn, user, prog, done, work_per_pixel};
-    return render_items(ctx, ctx->threads, tx * ty, tile_item, &t);
+    int stop = render_items(ctx, ctx->threads, tx * ty, tile_item, &t);
+    /* on_progress is called from this (the calling) thread only: inside the loop by
+     * thread 0 when it finishes a tile, and here, so that a pass whose tiles all went to
+     * other threads (one tile: an 8 x 8 image) is reported too */
+    if (prog && done)
+        progress_update(prog, *done);
+    return stop;
 }
 
 void progress_begin(struct progress *p, double total, const char *unit, int enabled)
