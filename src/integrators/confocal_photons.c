@@ -117,6 +117,16 @@ static ptpb_status trace_point(const struct confocal_photons *cp, const struct p
     return PTPB_OK;
 }
 
+/* One camera sample of the scan point (render_sample_fn; user: scan_point's own, writable
+ * struct cam, which takes the sample's stream). */
+static void point_sample(const void *user, int px, int py, rng *r, double u, double v)
+{
+    (void)px, (void)py;
+    struct cam *c = (struct cam *)user;
+    c->r = r;
+    camera_path_trace(c, u, v);
+}
+
 /* Steps 1 and 2 for scan point k. */
 static ptpb_status scan_point(const struct confocal_photons *cp, const struct cam *base, int iteration, int spp,
                               size_t k, struct confocal_scratch *sc)
@@ -136,14 +146,7 @@ static ptpb_status scan_point(const struct confocal_photons *cp, const struct ca
             return st;
         c.grid = &sc->grid;
     }
-    struct ptpb_film *film = base->film;
-    for (int s = iteration * spp; s < (iteration + 1) * spp; s++) {
-        rng r = rng_make(film->seed, (uint64_t)k, (uint64_t)s);
-        double u = rng_uniform(&r), v = rng_uniform(&r);
-        c.r = &r;
-        camera_path_trace(&c, u, v);
-    }
-    film->samples[k] += (uint32_t)spp;
+    render_pixel_samples(base->film, c.px, c.py, iteration * spp, (iteration + 1) * spp, point_sample, &c);
     return PTPB_OK;
 }
 

@@ -84,6 +84,10 @@ int render_tiles(const struct render_context *ctx, int w, int h, render_tile_fn 
 typedef void (*render_sample_fn)(const void *user, int px, int py, rng *r, double u, double v);
 int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
                    const void *user, struct progress *prog, double *done);
+/* The samples k0 .. k1 of one pixel with those streams (what render_samples does for
+ * each pixel; the caller owns the pixel, e.g. a confocal scan point's thread). */
+void render_pixel_samples(struct ptpb_film *film, int px, int py, int k0, int k1, render_sample_fn fn,
+                          const void *user);
 
 /* The same, with the samples of a whole tile (8 x 8 pixels) handed over together (sample
  * k of up to RENDER_BATCH neighbouring pixels, each with its own stream as above), so

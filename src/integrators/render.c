@@ -328,19 +328,24 @@ struct sample_pass {
     const void *user;
 };
 
+void render_pixel_samples(struct ptpb_film *film, int px, int py, int k0, int k1, render_sample_fn fn,
+                          const void *user)
+{
+    uint64_t pix = (uint64_t)py * film->width + px;
+    for (int k = k0; k < k1; k++) {
+        rng r = rng_make(film->seed, pix, (uint64_t)k);
+        double u = rng_uniform(&r), v = rng_uniform(&r);
+        fn(user, px, py, &r, u, v);
+    }
+    film->samples[pix] += (uint32_t)(k1 - k0);
+}
+
 static void sample_tile(void *user, int x0, int y0, int x1, int y1)
 {
     const struct sample_pass *p = user;
     for (int py = y0; py < y1; py++)
-        for (int px = x0; px < x1; px++) {
-            uint64_t pix = (uint64_t)py * p->film->width + px;
-            for (int k = p->k0; k < p->k1; k++) {
-                rng r = rng_make(p->film->seed, pix, (uint64_t)k);
-                double u = rng_uniform(&r), v = rng_uniform(&r);
-                p->fn(p->user, px, py, &r, u, v);
-            }
-            p->film->samples[pix] += (uint32_t)(p->k1 - p->k0);
-        }
+        for (int px = x0; px < x1; px++)
+            render_pixel_samples(p->film, px, py, p->k0, p->k1, p->fn, p->user);
 }
 
 int render_samples(const struct render_context *ctx, struct ptpb_film *film, int k0, int k1, render_sample_fn fn,
