@@ -3,7 +3,8 @@
  * queries, in the same order per ray, for the 1D, chord and point queries; beams limited
  * to spans (beam_bvh_build_spans) report exactly the brute-force hits whose closest point
  * on the beam lies inside the span; beams far from the origin (float rounding of the
- * single-precision tests) lose nothing. */
+ * single-precision tests) lose nothing; the values of 1D hits that the float test decided
+ * alone (no double re-test) lie within R / 1000 of the exact ones. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,7 +20,7 @@ enum { NB = 4000, NR = 200, MAX_HITS = 4096 };
 struct record {
     int n;
     int index[MAX_HITS];
-    double s_r[MAX_HITS];
+    double s_r[MAX_HITS], s_b[MAX_HITS], u[MAX_HITS], sin_theta[MAX_HITS];
 };
 
 static void record_hit(void *ctx, const struct beam_hit *h)
@@ -28,6 +29,9 @@ static void record_hit(void *ctx, const struct beam_hit *h)
     if (r->n < MAX_HITS) {
         r->index[r->n] = h->index;
         r->s_r[r->n] = h->s_r;
+        r->s_b[r->n] = h->s_b;
+        r->u[r->n] = h->u;
+        r->sin_theta[r->n] = h->sin_theta;
     }
     r->n++;
 }
@@ -170,9 +174,56 @@ static void test_spans_and_far(void)
             }
 }
 
+/* 1D hits near the origin and 1 km from it: s_r, s_b, u within R / 1000 of the exact
+ * double values, sin(theta) within 1e-6 relative; most hits near the origin take the
+ * float values (they differ from the double ones in the last bits). */
+static void test_hit_values(void)
+{
+    static struct beam beams[NB];
+    static struct record rec;
+    const vec3 offsets[] = {{0, 0, 0}, {1000, -700, 400}};
+    const double R = 0.03;
+    rng r = rng_make(13, 5, 6);
+    for (int far = 0; far < 2; far++) {
+        make_beams(beams, 0, offsets[far], &r);
+        struct beam_bvh bvh;
+        beam_bvh_init(&bvh);
+        CHECK(beam_bvh_build(&bvh, beams, NB, R, 2) == PTPB_OK);
+        double worst = 0, worst_sin = 0;
+        int hits = 0, inexact = 0;
+        for (int j = 0; j < NR; j++) {
+            struct beam_query q = make_query(offsets[far], BEAM_QUERY_1D, &r);
+            rec.n = 0;
+            beam_bvh_query(&bvh, &q, record_hit, &rec);
+            for (int i = 0; i < rec.n && i < MAX_HITS; i++) {
+                const struct beam *b = &beams[rec.index[i]];
+                vec3 dd = v3_sub(b->o, q.o), c = v3_cross(q.d, b->d);
+                double sin2 = v3_length2(c), cw = v3_dot(q.d, b->d), dw = v3_dot(dd, q.d), db = v3_dot(dd, b->d);
+                double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2, sin_t = sqrt(sin2);
+                double u = fabs(v3_dot(dd, c)) / sin_t;
+                double e = fmax(fmax(fabs(rec.s_r[i] - s_r), fabs(rec.s_b[i] - s_b)), fabs(rec.u[i] - u));
+                worst = fmax(worst, e);
+                worst_sin = fmax(worst_sin, fabs(rec.sin_theta[i] - sin_t) / sin_t);
+                inexact += e > 1e-12;
+                hits++;
+            }
+        }
+        printf("1D hit values%s: %d hits, %d from the float test, largest error %.3g m (R / 1000 = %.3g m), "
+               "sin(theta) %.3g relative\n", far ? ", 1 km from the origin" : "", hits, inexact, worst, R / 1000,
+               worst_sin);
+        CHECK(hits > 1000);
+        CHECK(worst <= R / 1000);
+        CHECK(worst_sin <= 1e-6);
+        if (!far)
+            CHECK(inexact > hits / 2);
+        beam_bvh_fini(&bvh);
+    }
+}
+
 int main(void)
 {
     test_batch_equals_single();
+    test_hit_values();
     test_spans_and_far();
     return check_summary("test_beam_queries");
 }

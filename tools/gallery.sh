@@ -2,6 +2,9 @@
 # Re-creates the README gallery (docs/gallery/) with ptpb's own commands.
 #   tools/gallery.sh            render every scene at its preview preset, then convert
 #   RENDER=0 tools/gallery.sh   only redo the conversions from existing renders
+#   FULL=1 tools/gallery.sh     render the full presets instead (KEEP="soccer juice": keep those) (docs/gallery/full/, ~15 min
+#                               on 2 quiet cores; run it with `chrt -i 0` beside other work:
+#                               the times printed are CPU seconds as well as wall seconds)
 # Renders go to $GALLERY_TMP (default /tmp/gallery/NAME). Each render's wall time is
 # printed. ffmpeg is used only to turn ptpb video's MP4 into a small animated WebP and to put
 # four of ptpb render's frame PNGs side by side.
@@ -16,17 +19,19 @@ THREADS=${THREADS:-2}
 mkdir -p "$TMP" "$OUTD"
 echo "load before the renders: $(cut -d" " -f1-3 /proc/loadavg) on $(nproc) cores, --threads $THREADS"
 
-# render NAME DIR ARGS...: ptpb render scenes/NAME.json -o DIR ARGS, timed
+# render NAME DIR ARGS...: ptpb render scenes/NAME.json -o DIR ARGS, timed (wall and CPU
+# seconds, the CPU ones user + system of all threads)
 render() {
     name=$1; dir=$2; shift 2
     [ "$RENDER" = 1 ] || return 0
+    case " ${KEEP:-} " in *" $(basename "$dir") "*) return 0 ;; esac # KEEP="a b": keep those renders
     rm -rf "$dir"
-    t0=$(date +%s.%N)
-    "$PTPB" render "scenes/$name.json" -o "$dir" --threads "$THREADS" "$@" >"$dir.log" 2>&1 ||
+    /usr/bin/time -f '%e %U %S' -o "$dir.time" \
+        "$PTPB" render "scenes/$name.json" -o "$dir" --threads "$THREADS" "$@" >"$dir.log" 2>&1 ||
         { cat "$dir.log"; exit 1; }
-    t1=$(date +%s.%N)
-    printf 'render %-28s %6.1f s   (%s)\n' "$(basename "$dir")" \
-        "$(echo "$t1 - $t0" | bc)" "$*"
+    read -r wall user sys <"$dir.time"
+    printf 'render %-28s %7.1f s wall %7.1f s CPU   (%s)\n' "$(basename "$dir")" \
+        "$wall" "$(echo "$user + $sys" | bc)" "$*"
 }
 
 # anim MP4 OUT.webp WIDTH FPS QUALITY: a small looping animated WebP of ptpb video's
@@ -44,6 +49,36 @@ strip() {
     ffmpeg -v error -y -i "$1" -i "$2" -i "$3" -i "$4" -filter_complex \
         "[0][1][2][3]hstack=inputs=4" -frames:v 1 "$o"
 }
+
+# ---- FULL=1: each scene at its full preset (the scene file as it is; cornell_fog at 512^2),
+# steady image and four frames (scaled to 256 px a frame) into docs/gallery/full ----
+if [ "${FULL:-0}" = 1 ]; then
+    F=$TMP/full; FD=$OUTD/full
+    mkdir -p "$F" "$FD"
+    render cornell_fog     "$F/cornell_fog"     --set 'camera.resolution=[512,512]' --set integrator.iterations=128
+    render cornell_spheres "$F/cornell_spheres" --set integrator.iterations=64
+    render mirrors         "$F/mirrors"         --set integrator.iterations=48 --exposure 1.5
+    render pumpkin         "$F/pumpkin"         --set integrator.iterations=48 --exposure 2
+    render soccer          "$F/soccer"
+    render juice           "$F/juice"           --set integrator.iterations=64
+    full() {
+        n=$1; shift
+        cp "$F/$n/steady.png" "$FD/${n}_steady.png"
+        d=$F/$n/frames
+        ffmpeg -v error -y -i "$d/frame_$(printf %04d "$1").png" -i "$d/frame_$(printf %04d "$2").png" \
+            -i "$d/frame_$(printf %04d "$3").png" -i "$d/frame_$(printf %04d "$4").png" -filter_complex \
+            "[0]scale=256:-1[a];[1]scale=256:-1[b];[2]scale=256:-1[c];[3]scale=256:-1[d];[a][b][c][d]hstack=inputs=4" \
+            -frames:v 1 "$FD/${n}_frames.png"
+    }
+    full cornell_fog      6 12 22 31
+    full cornell_spheres 32 38 42 50
+    full mirrors         12 16 20 28
+    full pumpkin          0  4 12 25
+    full soccer           3  8 13 18
+    full juice            4  6  8 12
+    ls -l "$FD"
+    exit 0
+fi
 
 # ---- renders: each scene at its preview preset (scenes/README.md) ----
 render cornell_fog      "$TMP/cornell_fog"

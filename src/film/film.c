@@ -42,6 +42,7 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
     f->t_min_ns = ts->enabled ? ts->t_min_ns : 0.0;
     f->t_max_ns = ts->enabled ? ts->t_max_ns : INFINITY;
     f->bin_ns = ts->enabled ? (ts->t_max_ns - ts->t_min_ns) / ts->bins : INFINITY;
+    f->inv_bin_ns = 1.0 / f->bin_ns;
     f->unwarp = ts->unwarp;
     size_t px, cube;
     if (!film_counts(width, height, f->bins, &px, &cube) || film_bytes(width, height, f->bins) == SIZE_MAX) {
@@ -184,22 +185,27 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
 
 /* ---- box-spread deposits (film_deposit_box) */
 
-/* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. */
+/* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. In bin units
+ * x = (t - t_min) / bin: the first and last bins touched get their partial overlaps, the
+ * bins between them the whole weight; parts outside the window are dropped. One division
+ * per deposit and no libm calls (the hot path of the box kernel). */
 static void box_pulse(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
 {
-    /* bin indices by truncation, clamped first (a bin below 0 then reads as 0 and adds
-     * no overlap); no libm calls in this hot path */
-    double inv = 1.0 / f->bin_ns, x0 = (lo - f->t_min_ns) * inv, x1 = (hi - f->t_min_ns) * inv;
-    if (!(x1 >= 0) || !(x0 < f->bins))
+    double x0 = (lo - f->t_min_ns) * f->inv_bin_ns, x1 = (hi - f->t_min_ns) * f->inv_bin_ns;
+    if (!(x1 >= 0) || !(x0 < f->bins) || !(x1 > x0))
         return;
-    int j0 = x0 > 0 ? (int)x0 : 0, j1 = x1 < f->bins - 1 ? (int)x1 : f->bins - 1;
-    double scale = 1.0 / (hi - lo);
-    for (int j = j0; j <= j1; j++) {
-        double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
-        double overlap = (b < hi ? b : hi) - (a > lo ? a : lo);
-        if (overlap > 0)
-            add_bin(bins, j, v, overlap * scale);
+    rgb w = rgb_scale(v, 1.0 / (x1 - x0)); /* per bin of overlap */
+    int j0 = x0 > 0 ? (int)x0 : 0, j1 = x1 < f->bins ? (int)x1 : f->bins - 1;
+    double a = x0 > j0 ? x0 : j0;          /* where the box starts inside bin j0 */
+    if (j0 == j1) {
+        double b = x1 < j0 + 1 ? x1 : j0 + 1;
+        add_bin(bins, j0, w, b - a);
+        return;
     }
+    add_bin(bins, j0, w, j0 + 1 - a);
+    for (int j = j0 + 1; j < j1; j++)
+        add_bin(bins, j, w, 1.0);
+    add_bin(bins, j1, w, (x1 < j1 + 1 ? x1 : j1 + 1) - j1);
 }
 
 /* Integral over arrival times tau < x of the duration of [tau, inf) inside [a, b]. */
@@ -213,7 +219,7 @@ static double covered_integral(double x, double a, double b)
 }
 
 /* Continuous source switched on at an arrival time uniform in [lo, hi]. */
-static void box_continuous(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
+__attribute__((noinline)) static void box_continuous(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
 {
     int j0 = film_bin_floor((lo - f->t_min_ns) / f->bin_ns, 0, f->bins);
     for (int j = j0; j < f->bins; j++) {
@@ -228,7 +234,7 @@ static void box_continuous(struct ptpb_film *f, double *bins, double lo, double 
 static double normal_cdf_integral(double x) { return x * normal_cdf(x) + 0.39894228040143267794 * exp(-0.5 * x * x); }
 
 /* Gaussian pulse (sigma) whose centre is uniform in [lo, hi]. */
-static void box_gaussian(struct ptpb_film *f, double *bins, double lo, double hi, double sigma, rgb v)
+__attribute__((noinline)) static void box_gaussian(struct ptpb_film *f, double *bins, double lo, double hi, double sigma, rgb v)
 {
     int j0 = film_bin_floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns, 0, f->bins);
     int j1 = film_bin_floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);

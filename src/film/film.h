@@ -42,6 +42,7 @@ struct ptpb_film {
     int width, height, bins;
     int windowed;          /* 1: bins cover [t_min, t_max); 0: one bin, all times */
     double t_min_ns, t_max_ns, bin_ns;
+    double inv_bin_ns;     /* 1 / bin_ns (0 for one bin over all times) */
     int unwarp;
     double *sums;          /* H * W * T * 3 while rendering; NULL after film_finish */
     float *data;           /* H * W * T * 3 after film_finish (the same memory); else NULL */

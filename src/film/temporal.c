@@ -75,7 +75,7 @@ static void bin_range(const struct ptpb_film *f, double lo, double hi, int *j0, 
     *j1 = film_bin_floor((hi - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);
 }
 
-void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
+void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
                          const struct emission_profile *p, enum temporal_kernel k, double h_ns, double u1,
                          double u2)
 {
@@ -83,7 +83,7 @@ void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v
         film_deposit(f, px, py, t_ns, v, p);
         return;
     }
-    if (k == TEMPORAL_BOX) { /* one implementation of the box: exact for every profile */
+    if (k == TEMPORAL_BOX) {
         film_deposit_box(f, px, py, t_ns - h_ns, t_ns + h_ns, v, p);
         return;
     }

@@ -12,8 +12,8 @@
 #define PTPB_FILM_TEMPORAL_H
 
 #include "core/spectrum.h"
+#include "film/film.h"
 
-struct ptpb_film;
 struct emission_profile;
 
 enum temporal_kernel { TEMPORAL_BOX, TEMPORAL_EPANECHNIKOV };
@@ -27,8 +27,20 @@ double temporal_kernel_cdf_integral(enum temporal_kernel k, double h, double x);
 
 /* Deposit v arriving at t_ns (pulse emitted at 0) with kernel k of half-width h_ns.
  * u1, u2 in [0, 1): used to sample the emission time of a Gaussian profile. */
-void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
+void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
                          const struct emission_profile *p, enum temporal_kernel k, double h_ns, double u1,
                          double u2);
+/* (the box straight to film_deposit_box, which takes the histogram when the film has no
+ * window; the other kernels and h_ns <= 0 through film_deposit_smooth: inline, since the
+ * photon kernels call it per beam found) */
+static inline void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
+                                       const struct emission_profile *p, enum temporal_kernel k, double h_ns,
+                                       double u1, double u2)
+{
+    if (k == TEMPORAL_BOX && h_ns > 0) /* one implementation of the box: exact for every profile */
+        film_deposit_box(f, px, py, t_ns - h_ns, t_ns + h_ns, v, p);
+    else
+        film_deposit_smooth(f, px, py, t_ns, v, p, k, h_ns, u1, u2);
+}
 
 #endif

@@ -60,25 +60,11 @@ void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int ligh
     camera_path_deposit(c, opl, v, light);
 }
 
-double camera_path_segment_opl(const struct segment *g, double s)
-{
-    double opl = g->opl + g->eta * s;
-    if (!g->c->unwarp)
-        return opl;
-    return g->opl_first >= 0 ? opl - g->opl_first : 0.0;
-}
-
 double camera_path_gather_opl(const struct gather *g)
 {
     if (!g->c->unwarp)
         return g->opl;
     return g->opl_first >= 0 ? g->opl - g->opl_first : 0.0;
-}
-
-rgb camera_path_segment_tr(const struct segment *g, double s)
-{
-    struct medium_ray ray = {g->o, g->w, s};
-    return g->short_ray ? medium_tr_over_mixture(g->m, &ray) : medium_tr(g->m, &ray, g->c->r);
 }
 
 /* Direct light at the diffuse vertex x of the camera path, opl metres from the camera:

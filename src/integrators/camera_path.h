@@ -15,12 +15,12 @@
 #include "core/spectrum.h"
 #include "core/vec.h"
 #include "film/temporal.h"
+#include "media/medium.h"
 
 struct ptpb_scene;
 struct ptpb_film;
 struct beam_bvh;
 struct photon_grid;
-struct medium;
 struct bsdf;
 struct estimator_kernel;
 struct render_context;
@@ -67,7 +67,11 @@ struct segment {
  * it: Tr(s) on a long camera ray; Tr(s) / P(flight > s) = Tr(s) / avg(Tr(s)) on a short
  * one (the flight is drawn from the channels' mixture), so that the estimate stays
  * unbiased (Jarosz et al. 2011, short and long beams). */
-rgb camera_path_segment_tr(const struct segment *g, double s);
+static inline rgb camera_path_segment_tr(const struct segment *g, double s)
+{
+    struct medium_ray ray = {g->o, g->w, s};
+    return g->short_ray ? medium_tr_over_mixture(g->m, &ray) : medium_tr(g->m, &ray, g->c->r);
+}
 
 /* One diffuse camera vertex, for the surface kernels' visitors. */
 struct gather {
@@ -83,7 +87,13 @@ struct gather {
 /* The camera part of a contribution's optical path (metres): at distance s along the
  * segment, or at the gather vertex. With unwarp only what lies past the camera path's
  * first non-specular vertex (0 before it), as the path tracer unwarps. */
-double camera_path_segment_opl(const struct segment *g, double s);
+static inline double camera_path_segment_opl(const struct segment *g, double s)
+{
+    double opl = g->opl + g->eta * s;
+    if (!g->c->unwarp)
+        return opl;
+    return g->opl_first >= 0 ? opl - g->opl_first : 0.0;
+}
 double camera_path_gather_opl(const struct gather *g);
 
 /* A contribution v of light `light` arriving at optical path length opl (metres) after

@@ -12,19 +12,6 @@
 
 #include <math.h>
 
-double phase_eval(const struct phase *p, double cos_theta)
-{
-    switch (p->type) {
-    case PHASE_ISOTROPIC:
-        return PTPB_INV_4PI;
-    case PHASE_HG: {
-        double g = p->g, denom = 1.0 + g * g - 2.0 * g * cos_theta;
-        return PTPB_INV_4PI * (1.0 - g * g) / (denom * sqrt(denom));
-    }
-    }
-    return 0.0;
-}
-
 static double hg_sample_cos(double g, double u)
 {
     if (fabs(g) < 1e-4)
@@ -50,13 +37,6 @@ vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *
     vec3 wo = frame_to_world(&f, v3(sin_t * cos(phi), sin_t * sin(phi), cos_t));
     *pdf = phase_eval(p, cos_t);
     return v3_normalize(wo);
-}
-
-rgb medium_transmittance(const struct medium *m, double d)
-{
-    if (isinf(d))
-        return rgb_make(m->sigma_t.r > 0 ? 0 : 1, m->sigma_t.g > 0 ? 0 : 1, m->sigma_t.b > 0 ? 0 : 1);
-    return rgb_exp_neg(m->sigma_t, d);
 }
 
 static void homogeneous_flight(const struct medium *m, double tmax, int channel, double u,
@@ -105,39 +85,6 @@ void medium_sample_flight(const struct medium *m, const struct medium_ray *ray, 
     }
 }
 
-rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
-{
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return medium_transmittance(m, ray->tmax);
-    case MEDIUM_GRID:
-        return grid_tr(m, ray, r);
-    }
-    return rgb_gray(0.0);
-}
-
-rgb medium_sigma_s_at(const struct medium *m, vec3 x)
-{
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return m->sigma_s;
-    case MEDIUM_GRID:
-        return rgb_scale(m->sigma_s, medium_grid_density(m->grid, x));
-    }
-    return rgb_gray(0.0);
-}
-
-rgb medium_sigma_t_at(const struct medium *m, vec3 x)
-{
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return m->sigma_t;
-    case MEDIUM_GRID:
-        return rgb_scale(m->sigma_t, medium_grid_density(m->grid, x));
-    }
-    return rgb_gray(0.0);
-}
-
 rgb medium_majorant(const struct medium *m)
 {
     switch (m->type) {
@@ -158,11 +105,6 @@ int medium_scatters(const struct medium *m)
         return rgb_max(m->sigma_s) > 0 && m->grid->d_max > 0;
     }
     return 0;
-}
-
-int medium_grey_extinction(const struct medium *m)
-{
-    return m->sigma_t.r == m->sigma_t.g && m->sigma_t.g == m->sigma_t.b;
 }
 
 double medium_distance_pdf(const struct medium *m, const struct medium_ray *ray, double t)

@@ -17,11 +17,12 @@
 
 #include <stddef.h>
 
+#include <math.h>
+
 #include "core/rng.h"
 #include "core/spectrum.h"
 #include "core/vec.h"
-
-struct medium_grid;
+#include "media/grid.h"
 
 enum phase_type { PHASE_ISOTROPIC, PHASE_HG };
 
@@ -57,22 +58,42 @@ struct medium_ray {
     double tmax;
 };
 
+/* The operations that the kernels call per beam found (phase_eval, the coefficients at
+ * a point, medium_tr and medium_transmittance) are inline here: the calls cost as much
+ * as their homogeneous bodies. */
+
 /* Phase function value for light arriving along wi (direction of travel) and leaving
  * along wo (direction of travel); cos_theta = dot(wi, wo). Per steradian. */
-double phase_eval(const struct phase *p, double cos_theta);
+static inline double phase_eval(const struct phase *p, double cos_theta)
+{
+    if (p->type == PHASE_HG) {
+        double g = p->g, denom = 1.0 + g * g - 2.0 * g * cos_theta;
+        return PTPB_INV_4PI * (1.0 - g * g) / (denom * sqrt(denom));
+    }
+    return PTPB_INV_4PI;
+}
 /* Sample an outgoing direction of travel given the incoming direction of travel wi;
  * returns the direction, *pdf = phase_eval (the sampling is exact). */
 vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf);
 
 /* Scattering and extinction coefficients at x (per metre). */
-rgb medium_sigma_s_at(const struct medium *m, vec3 x);
-rgb medium_sigma_t_at(const struct medium *m, vec3 x);
+static inline rgb medium_sigma_s_at(const struct medium *m, vec3 x)
+{
+    return m->type == MEDIUM_GRID ? rgb_scale(m->sigma_s, medium_grid_density(m->grid, x)) : m->sigma_s;
+}
+static inline rgb medium_sigma_t_at(const struct medium *m, vec3 x)
+{
+    return m->type == MEDIUM_GRID ? rgb_scale(m->sigma_t, medium_grid_density(m->grid, x)) : m->sigma_t;
+}
 /* An upper bound of sigma_t over the medium, per channel (homogeneous: sigma_t). */
 rgb medium_majorant(const struct medium *m);
 /* 1 if the medium scatters somewhere (sigma_s > 0 in some channel). */
 int medium_scatters(const struct medium *m);
 /* 1 if sigma_t is the same in the three channels everywhere. */
-int medium_grey_extinction(const struct medium *m);
+static inline int medium_grey_extinction(const struct medium *m)
+{
+    return m->sigma_t.r == m->sigma_t.g && m->sigma_t.g == m->sigma_t.b;
+}
 
 /* Free flight driven by one colour channel (the path's hero channel, chosen once per
  * path), reporting per channel the value f (tr * sigma_s at a scattering event, tr when
@@ -89,9 +110,20 @@ struct medium_sample_spectral {
 };
 void medium_sample_flight(const struct medium *m, const struct medium_ray *ray, int channel, rng *r,
                           struct medium_sample_spectral *out);
+/* Homogeneous transmittance over distance d (closed form; the homogeneous case of
+ * medium_tr, for callers where medium_closed_form holds). */
+static inline rgb medium_transmittance(const struct medium *m, double d)
+{
+    if (isinf(d))
+        return rgb_make(m->sigma_t.r > 0 ? 0 : 1, m->sigma_t.g > 0 ? 0 : 1, m->sigma_t.b > 0 ? 0 : 1);
+    return rgb_exp_neg(m->sigma_t, d);
+}
 /* Transmittance along [0, ray->tmax]: closed form (homogeneous, r unused) or an unbiased
  * ratio-tracking estimate (grid). */
-rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r);
+static inline rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
+{
+    return m->type == MEDIUM_GRID ? grid_tr(m, ray, r) : medium_transmittance(m, ray->tmax);
+}
 /* The free-flight density of a scattering event at distance t, averaged over the three
  * channels, as the MIS weights against equiangular sampling use it (per metre):
  * homogeneous: exact; grid: a deterministic stand-in, sigma_t(x(t)) times the majorant's
@@ -120,9 +152,6 @@ int medium_closed_form(const struct medium *m);
  * and majorant, ending in ", "; empty for homogeneous media) into buf; returns the unit
  * of the scene's coefficients m->sigma_* (" /m", or " /m per unit density"). */
 const char *medium_describe(const struct medium *m, char *buf, size_t size);
-/* Homogeneous transmittance over distance d (closed form; the homogeneous case of
- * medium_tr, for callers where medium_closed_form holds). */
-rgb medium_transmittance(const struct medium *m, double d);
 /* Sampled scattering delay (ns); 0 when the medium has none. */
 double medium_sample_delay_ns(const struct medium *m, rng *r);
 /* Free what the medium owns (the grid). */

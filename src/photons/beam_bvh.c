@@ -7,17 +7,21 @@
  * bounds the depth by MEDIAN_DEPTH + log2(n) < STACK. Node boxes are made bottom-up.
  * (A binned SAH was used before: 2-3x the build time, no faster queries at these sizes,
  * and the build dominated scenes with many short beams and a small R.) Subtrees of more
- * than 8192 pieces are built as OpenMP tasks; a subtree of c pieces owns 2c - 1 node
+ * than TASK_PIECES pieces are built as OpenMP tasks; a subtree of c pieces owns 2c - 1 node
  * slots, so the layout (and the order in which queries visit beams) depends only on the
  * beams, never on the thread count.
- * The binary tree is then collapsed (serially, so again independent of the thread count)
- * into 4-wide nodes of float boxes (each rounded outwards and grown by the margin) whose
+ * The binary tree is then collapsed (as tasks too: a first pass counts each subtree's
+ * wide nodes and packets, which fixes where each subtree goes, so the result is again
+ * independent of the thread count) into 4-wide nodes of float boxes (each rounded
+ * outwards and grown by the margin) whose
  * leaves are packets of up to 4 pieces in SIMD layout: a subtree of at most 4 pieces
  * becomes one packet, and a node takes the children of its largest-area interior child
  * until it has 4.
  * Query: slab test of the segment against the inflated boxes, 4 at a time in float; at a
  * leaf packet, a float test of the 4 pieces with a margin that covers its rounding picks
- * candidates, and each candidate gets the double-precision test: the closest
+ * candidates, and each candidate gets the double-precision test (1D queries: unless the
+ * float comparisons, narrowed by the same bounds, pass too and the float values lie
+ * within R / 1000 of the exact ones; see struct fields4): the closest
  * approach of the two lines (s_r on the ray, s_b on the beam) is accepted when
  * u <= R, 0 <= s_r < s_max and t0 <= s_b < t1 of the piece (1D); for 2D, when the chord
  * through the cylinder is not empty and its middle projects into the piece (that ray
@@ -40,6 +44,7 @@
 #define STACK 128
 #define QUEUE 32 /* candidates tested together (beam_bvh_query) */
 #define WIDE_STACK 512 /* a wide node pushes up to 4 children per level */
+#define TASK_PIECES 8192 /* subtrees of more pieces are built, counted and collapsed as tasks */
 
 /* min/max without the libm calls (no NaNs here) */
 static inline double mn(double a, double b) { return a < b ? a : b; }
@@ -178,47 +183,59 @@ static inline uint32_t spread10(uint32_t v)
 
 /* Sort the pieces (and their boxes) by the Morton code of their centres: a stable LSD
  * radix sort, so the order depends on the beams only. */
-static ptpb_status morton_sort(struct beam_bvh *t, size_t np)
+static ptpb_status morton_sort(struct beam_bvh *t, size_t np, int threads)
 {
     if (!buffer_reserve((void **)&t->codes, &t->cap_codes, 2 * np, sizeof *t->codes, 0) ||
         !buffer_reserve((void **)&t->order, &t->cap_order, 2 * np, sizeof *t->order, 0) ||
         !buffer_reserve((void **)&t->scratch, &t->cap_scratch, np, sizeof(bbox), 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", np);
-    bbox cb = bbox_empty();
-    for (size_t i = 0; i < np; i++)
-        cb = box_grow(cb, box_center(&t->boxes[i]));
-    vec3 e = v3_sub(cb.hi, cb.lo);
-    double sx = e.x > 0 ? 1023.0 / e.x : 0, sy = e.y > 0 ? 1023.0 / e.y : 0, sz = e.z > 0 ? 1023.0 / e.z : 0;
+    int nt = threads > 0 ? threads : 1;
+    long n = (long)np;
+    double lx = INFINITY, ly = INFINITY, lz = INFINITY, hx = -INFINITY, hy = -INFINITY, hz = -INFINITY;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(min : lx, ly, lz) reduction(max : hx, hy, hz)
+    for (long i = 0; i < n; i++) {
+        vec3 c = box_center(&t->boxes[i]);
+        lx = mn(lx, c.x), ly = mn(ly, c.y), lz = mn(lz, c.z);
+        hx = mx(hx, c.x), hy = mx(hy, c.y), hz = mx(hz, c.z);
+    }
+    double ex = hx - lx, ey = hy - ly, ez = hz - lz;
+    double sx = ex > 0 ? 1023.0 / ex : 0, sy = ey > 0 ? 1023.0 / ey : 0, sz = ez > 0 ? 1023.0 / ez : 0;
     uint32_t *key = t->codes, *key2 = t->codes + np;
     uint32_t *idx = t->order, *idx2 = t->order + np;
-    for (size_t i = 0; i < np; i++) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (long i = 0; i < n; i++) {
         vec3 c = box_center(&t->boxes[i]);
-        key[i] = spread10((uint32_t)((c.x - cb.lo.x) * sx)) << 2 | spread10((uint32_t)((c.y - cb.lo.y) * sy)) << 1 |
-                 spread10((uint32_t)((c.z - cb.lo.z) * sz));
+        key[i] = spread10((uint32_t)((c.x - lx) * sx)) << 2 | spread10((uint32_t)((c.y - ly) * sy)) << 1 |
+                 spread10((uint32_t)((c.z - lz) * sz));
         idx[i] = (uint32_t)i;
     }
-    for (int pass = 0; pass < 4; pass++) {
-        int shift = 8 * pass;
-        size_t count[257] = {0};
+    /* three passes of 10 bits over the 30-bit codes */
+    for (int pass = 0; pass < 3; pass++) {
+        int shift = 10 * pass;
+        static const uint32_t mask = 1023u;
+        size_t count[1025] = {0};
         for (size_t i = 0; i < np; i++)
-            count[((key[i] >> shift) & 255u) + 1]++;
-        for (int b = 0; b < 256; b++)
+            count[((key[i] >> shift) & mask) + 1]++;
+        for (int b = 0; b < 1024; b++)
             count[b + 1] += count[b];
         for (size_t i = 0; i < np; i++) {
-            size_t d = count[(key[i] >> shift) & 255u]++;
+            size_t d = count[(key[i] >> shift) & mask]++;
             key2[d] = key[i];
             idx2[d] = idx[i];
         }
         uint32_t *tk = key, *ti = idx;
         key = key2, idx = idx2, key2 = tk, idx2 = ti;
     }
-    /* four passes: the sorted keys and indices are back in the first halves */
+    /* three passes: the sorted keys are in the second half; the build reads the first */
+    memcpy(t->codes, key, np * sizeof *key);
     bbox *bx = t->scratch;
-    for (size_t i = 0; i < np; i++)
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (long i = 0; i < n; i++)
         bx[i] = t->boxes[idx[i]];
     memcpy(t->boxes, bx, np * sizeof *bx);
     struct beam_piece *pc = t->scratch;
-    for (size_t i = 0; i < np; i++)
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (long i = 0; i < n; i++)
         pc[i] = t->pieces[idx[i]];
     memcpy(t->pieces, pc, np * sizeof *pc);
     return PTPB_OK;
@@ -252,7 +269,7 @@ static void build_node(struct beam_bvh *t, size_t node, size_t lo, size_t hi, in
     nd->first = (int)left;
     nd->right = (int)right;
     nd->count = 0;
-#pragma omp task if (mid - lo > 8192) default(none) firstprivate(t, left, lo, mid, depth)
+#pragma omp task if (mid - lo > TASK_PIECES) default(none) firstprivate(t, left, lo, mid, depth)
     build_node(t, left, lo, mid, depth + 1);
     build_node(t, right, mid, hi, depth + 1);
 #pragma omp taskwait
@@ -288,16 +305,15 @@ static void fill_packet(struct beam_bvh *t, struct beam_bvh_packet *pk, int lo, 
     }
 }
 
-/* Packets for binary node i (whose subtree is a leaf here): one per 4 pieces. Returns
- * the first packet's index. */
-static int emit_packets(struct beam_bvh *t, int i, int *count)
+/* Packets p, p + 1, .. for binary node i (whose subtree is a leaf here): one per 4
+ * pieces. Returns their count. */
+static int emit_packets(struct beam_bvh *t, int i, size_t p)
 {
     const struct beam_bvh_node *nd = &t->nodes[i];
-    int first = (int)t->n_packets;
-    for (int k = 0; k < nd->n; k += 4)
-        fill_packet(t, &t->packets[t->n_packets++], nd->lo + k, nd->n - k < 4 ? nd->n - k : 4);
-    *count = (int)t->n_packets - first;
-    return first;
+    int c = 0;
+    for (int k = 0; k < nd->n; k += 4, c++)
+        fill_packet(t, &t->packets[p + c], nd->lo + k, nd->n - k < 4 ? nd->n - k : 4);
+    return c;
 }
 
 static inline int is_leaf(const struct beam_bvh *t, int i) { return t->nodes[i].count > 0 || t->nodes[i].n <= 4; }
@@ -338,8 +354,8 @@ static void wide_clear(struct beam_bvh_wide *nd, int n)
         }
 }
 
-/* Child k of wide node nd: binary node i's box; a leaf becomes its packets. */
-static void wide_child(struct beam_bvh *t, struct beam_bvh_wide *nd, int k, int i)
+/* Child k of wide node nd: binary node i's box. */
+static void wide_box(const struct beam_bvh *t, struct beam_bvh_wide *nd, int k, int i)
 {
     const bbox *b = &t->nodes[i].box;
     float m = t->margin;
@@ -349,67 +365,96 @@ static void wide_child(struct beam_bvh *t, struct beam_bvh_wide *nd, int k, int 
     nd->hi[0][k] = up(b->hi.x, m);
     nd->hi[1][k] = up(b->hi.y, m);
     nd->hi[2][k] = up(b->hi.z, m);
-    if (is_leaf(t, i)) {
-        int c, first = emit_packets(t, i, &c);
-        nd->child[k] = -first - 1;
-        nd->count[k] = c;
-    }
 }
 
-/* Wide node w from binary node i (interior), then its interior children, depth first. */
-static void collapse(struct beam_bvh *t, size_t w, int i)
+/* Store in binary node i (interior) how many wide nodes and packets collapse() makes of
+ * it: the layout of the wide tree is then known before it is filled, in parallel. */
+static void count_wide(struct beam_bvh *t, int i)
 {
     int kids[4], n = gather(t, i, kids);
-    wide_clear(&t->wide[w], n);
     for (int k = 0; k < n; k++) {
-        wide_child(t, &t->wide[w], k, kids[k]);
-        if (!is_leaf(t, kids[k])) {
-            size_t cw = t->n_wide++;
-            t->wide[w].child[k] = (int32_t)cw;
-            collapse(t, cw, kids[k]);
+        int c = kids[k];
+        if (!is_leaf(t, c)) {
+#pragma omp task if (t->nodes[c].n > TASK_PIECES) default(none) firstprivate(t, c)
+            count_wide(t, c);
         }
     }
+#pragma omp taskwait
+    int wide = 1, packets = 0;
+    for (int k = 0; k < n; k++) {
+        const struct beam_bvh_node *c = &t->nodes[kids[k]];
+        if (is_leaf(t, kids[k]))
+            packets += (c->n + 3) / 4;
+        else {
+            wide += c->sub_wide;
+            packets += c->sub_packets;
+        }
+    }
+    t->nodes[i].sub_wide = wide;
+    t->nodes[i].sub_packets = packets;
 }
 
-/* The wide nodes and packets that collapse() makes of binary node i (interior). */
-static void count_wide(const struct beam_bvh *t, int i, size_t *wide, size_t *packets)
+/* Wide node w from binary node i (interior), its packets from p on: a subtree owns the
+ * wide nodes [w, w + sub_wide) (its interior children from w + 1 on, depth first) and
+ * the packets [p, p + sub_packets), leaf children's packets before the next child's
+ * subtree, so the tree is the same whichever thread fills what. */
+static void collapse(struct beam_bvh *t, size_t w, int i, size_t p)
 {
     int kids[4], n = gather(t, i, kids);
-    ++*wide;
+    struct beam_bvh_wide *nd = &t->wide[w];
+    wide_clear(nd, n);
+    size_t cw = w + 1;
     for (int k = 0; k < n; k++) {
-        if (is_leaf(t, kids[k]))
-            *packets += (size_t)(t->nodes[kids[k]].n + 3) / 4;
-        else
-            count_wide(t, kids[k], wide, packets);
+        int c = kids[k];
+        const struct beam_bvh_node *cn = &t->nodes[c];
+        wide_box(t, nd, k, c);
+        if (is_leaf(t, c)) {
+            nd->child[k] = -(int32_t)p - 1;
+            nd->count[k] = emit_packets(t, c, p);
+            p += (size_t)nd->count[k];
+        } else {
+            nd->child[k] = (int32_t)cw;
+#pragma omp task if (cn->n > TASK_PIECES) default(none) firstprivate(t, cw, c, p)
+            collapse(t, cw, c, p);
+            cw += (size_t)cn->sub_wide;
+            p += (size_t)cn->sub_packets;
+        }
     }
+#pragma omp taskwait
 }
 
-static ptpb_status build_wide(struct beam_bvh *t)
+static ptpb_status build_wide(struct beam_bvh *t, int threads)
 {
-    /* exactly what collapse() will make (it never reallocates) */
-    size_t n_wide = 1, n_packets = (size_t)(t->nodes[0].n + 3) / 4;
-    if (!is_leaf(t, 0)) {
-        n_wide = n_packets = 0;
-        count_wide(t, 0, &n_wide, &n_packets);
+    int leaf = is_leaf(t, 0);
+    if (!leaf) {
+#pragma omp parallel num_threads(threads > 0 ? threads : 1)
+#pragma omp single
+        count_wide(t, 0);
     }
+    size_t n_wide = leaf ? 1 : (size_t)t->nodes[0].sub_wide;
+    size_t n_packets = leaf ? (size_t)(t->nodes[0].n + 3) / 4 : (size_t)t->nodes[0].sub_packets;
     if (!buffer_reserve((void **)&t->wide, &t->cap_wide, n_wide, sizeof *t->wide, 0) ||
         !buffer_reserve((void **)&t->packets, &t->cap_packets, n_packets, sizeof *t->packets, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", t->n_pieces);
-    t->n_wide = 1;
-    t->n_packets = 0;
-    if (is_leaf(t, 0)) {
+    t->n_wide = n_wide;
+    t->n_packets = n_packets;
+    if (leaf) {
         /* a root that is a leaf: one wide node with it as the only child */
         wide_clear(&t->wide[0], 1);
-        wide_child(t, &t->wide[0], 0, 0);
+        wide_box(t, &t->wide[0], 0, 0);
+        t->wide[0].child[0] = -1;
+        t->wide[0].count[0] = emit_packets(t, 0, 0);
         return PTPB_OK;
     }
-    collapse(t, 0, 0);
+#pragma omp parallel num_threads(threads > 0 ? threads : 1)
+#pragma omp single
+    collapse(t, 0, 0, 0);
     return PTPB_OK;
 }
 
 /* Copy the beams that have pieces in the order the packets first name them, and point
  * the pieces at the copies: a query then reads beams in about the order it meets them. */
-static ptpb_status sort_beams(struct beam_bvh *t, size_t n)
+static ptpb_status sort_beams(struct beam_bvh *t, size_t n, int threads)
 {
     if (!buffer_reserve((void **)&t->remap, &t->cap_remap, n, sizeof *t->remap, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
@@ -424,26 +469,40 @@ static ptpb_status sort_beams(struct beam_bvh *t, size_t n)
         }
     if (!buffer_reserve((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
-    for (size_t i = 0; i < n; i++)
-        if (t->remap[i] >= 0) {
-            t->beams[t->remap[i]].b = t->src[i];
-            t->beams[t->remap[i]].index = (int)i;
+    /* each loop below writes each target once: in parallel */
+    long nb = (long)n, np = (long)t->n_pieces, npk = (long)t->n_packets;
+#pragma omp parallel num_threads(threads > 0 ? threads : 1)
+    {
+#pragma omp for schedule(static)
+        for (long i = 0; i < nb; i++)
+            if (t->remap[i] >= 0) {
+                t->beams[t->remap[i]].b = t->src[i];
+                t->beams[t->remap[i]].index = (int)i;
+            }
+        /* the span's ends and piece count from the first and last pieces */
+#pragma omp for schedule(static)
+        for (long i = 0; i < np; i++) {
+            const struct beam_piece *p = &t->pieces[i];
+            struct beam_bvh_beam *c = &t->beams[t->remap[p->beam]];
+            if (p->j == 0) {
+                c->a = p->t0;
+                c->m = p->m;
+            }
+            if (p->j + 1 == p->m)
+                c->e = p->t1;
         }
-    for (size_t i = 0; i < t->n_pieces; i++) {
-        const struct beam_piece *p = &t->pieces[i];
-        struct beam_bvh_beam *c = &t->beams[t->remap[p->beam]];
-        c->m = p->m;
-        if (p->j == 0)
-            c->a = p->t0;
-        if (p->j + 1 == p->m)
-            c->e = p->t1;
-        c->step = (c->e - c->a) / c->m; /* as the build made it: both ends are set now */
+#pragma omp for schedule(static)
+        for (long i = 0; i < (long)m; i++) {
+            struct beam_bvh_beam *c = &t->beams[i];
+            c->step = (c->e - c->a) / c->m; /* as the build made it */
+        }
+#pragma omp for schedule(static)
+        for (long i = 0; i < npk; i++)
+            for (int k = 0; k < 4 && t->packets[i].id[k] >= 0; k++) {
+                const struct beam_piece *p = &t->pieces[t->packets[i].id[k]];
+                t->packets[i].id[k] = t->remap[p->beam] << 4 | p->j;
+            }
     }
-    for (size_t i = 0; i < t->n_packets; i++)
-        for (int k = 0; k < 4 && t->packets[i].id[k] >= 0; k++) {
-            const struct beam_piece *p = &t->pieces[t->packets[i].id[k]];
-            t->packets[i].id[k] = t->remap[p->beam] << 4 | p->j;
-        }
     t->n_beams = m;
     return PTPB_OK;
 }
@@ -459,14 +518,22 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
     t->src = beams;
     t->radius = radius;
     t->n_pieces = t->n_nodes = t->n_wide = t->n_packets = t->n_beams = 0;
+    /* pieces per beam (into remap, then its first piece's index), in parallel */
+    if (!buffer_reserve((void **)&t->remap, &t->cap_remap, n, sizeof *t->remap, 0))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+    long nb = (long)n;
     size_t np = 0;
-    for (size_t i = 0; i < n; i++) {
+#pragma omp parallel for schedule(static) reduction(+ : np) num_threads(threads > 0 ? threads : 1)
+    for (long i = 0; i < nb; i++) {
         double a = 0, b = beams[i].length;
-        if (span && !span(span_user, &beams[i], &a, &b))
-            continue;
-        struct beam tmp = beams[i];
-        tmp.length = b - a;
-        np += (size_t)pieces_of(&tmp, radius);
+        int c = 0;
+        if (!span || span(span_user, &beams[i], &a, &b)) {
+            struct beam tmp = beams[i];
+            tmp.length = b - a;
+            c = pieces_of(&tmp, radius);
+        }
+        t->remap[i] = c;
+        np += (size_t)c;
     }
     if (np > INT32_MAX / 2) /* pieces, nodes and codes are indexed by int and uint32 */
         return error_set(PTPB_ERR_MEMORY, "too many beam pieces for the BVH (%zu from %zu photon beams)", np, n);
@@ -474,9 +541,15 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         !buffer_reserve((void **)&t->boxes, &t->cap_boxes, np, sizeof *t->boxes, 0) ||
         !buffer_reserve((void **)&t->nodes, &t->cap_nodes, 2 * np + 1, sizeof *t->nodes, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
-    size_t k = 0;
+    int first = 0;
+    for (long i = 0; i < nb; i++) {
+        int c = t->remap[i];
+        t->remap[i] = first;
+        first += c;
+    }
     double scale = 0;
-    for (size_t i = 0; i < n; i++) {
+#pragma omp parallel for schedule(static) reduction(max : scale) num_threads(threads > 0 ? threads : 1)
+    for (long i = 0; i < nb; i++) {
         const struct beam *b = &beams[i];
         double a = 0, e = b->length;
         if (span && !span(span_user, b, &a, &e))
@@ -485,14 +558,14 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         tmp.length = e - a;
         int m = pieces_of(&tmp, radius);
         double step = (e - a) / m;
-        for (int j = 0; j < m; j++) {
+        size_t k = (size_t)t->remap[i];
+        for (int j = 0; j < m; j++, k++) {
             double t0 = piece_t(a, step, j), t1 = j + 1 == m ? e : piece_t(a, step, j + 1);
             t->pieces[k] = (struct beam_piece){(int)i, (short)j, (short)m, t0, t1};
             t->boxes[k] = piece_box(b, t0, t1, radius);
             const bbox *x = &t->boxes[k];
             scale = mx(scale, mx(mx(fabs(x->lo.x), fabs(x->hi.x)), mx(mx(fabs(x->lo.y), fabs(x->hi.y)),
                                                                  mx(fabs(x->lo.z), fabs(x->hi.z)))));
-            k++;
         }
     }
     t->n_pieces = np;
@@ -501,14 +574,14 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
     t->margin = (float)(1e-6 * (scale + radius) + 1e-7);
     if (!np)
         return PTPB_OK;
-    ptpb_status st = morton_sort(t, np);
+    ptpb_status st = morton_sort(t, np, threads);
     if (st != PTPB_OK)
         return st;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1)
 #pragma omp single
     build_node(t, 0, 0, np, 0);
-    st = build_wide(t);
-    return st != PTPB_OK ? st : sort_beams(t, n);
+    st = build_wide(t, threads);
+    return st != PTPB_OK ? st : sort_beams(t, n, threads);
 }
 
 /* ---------------------------------------------------------------- queries */
@@ -567,12 +640,14 @@ static int closest(const struct beam_bvh *t, const struct beam_query *q, const s
     if (sin2 < 1e-12)
         return 0;
     vec3 dd = v3_sub(b->o, q->o);
+    /* one division and one square root, independent of each other (the hot path) */
+    double inv2 = 1.0 / sin2, sin_t = sqrt(sin2);
     double cw = v3_dot(q->d, b->d), dw = v3_dot(dd, q->d), db = v3_dot(dd, b->d);
-    double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2;
+    double s_r = (dw - cw * db) * inv2, s_b = (cw * dw - db) * inv2;
     if (q->kind == BEAM_QUERY_1D && !(s_b >= p->t0 && s_b < p->t1 && s_r >= 0 && s_r < q->s_max))
         return 0;
-    /* the distance of two lines: |dd . (d x d_b)| / |d x d_b| */
-    double sin_t = sqrt(sin2), u = fabs(v3_dot(dd, c)) / sin_t;
+    /* the distance of two lines: |dd . (d x d_b)| / |d x d_b| = |dd . c| sin / sin^2 */
+    double u = fabs(v3_dot(dd, c)) * sin_t * inv2;
     if (u > t->radius)
         return 0;
     h->b = b;
@@ -621,6 +696,7 @@ static inline f4 f4_max(f4 a, f4 b) { return _mm_max_ps(a, b); }
 static inline f4 f4_abs(f4 a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
 /* bit k set where a[k] <= b[k] */
 static inline int f4_le(f4 a, f4 b) { return _mm_movemask_ps(_mm_cmple_ps(a, b)); }
+static inline void f4_store(float *p, f4 a) { _mm_storeu_ps(p, a); }
 #else
 typedef struct {
     float v[4];
@@ -638,6 +714,7 @@ static inline f4 f4_mul(f4 a, f4 b) { F4_MAP(a.v[k] * b.v[k]); }
 static inline f4 f4_min(f4 a, f4 b) { F4_MAP(a.v[k] < b.v[k] ? a.v[k] : b.v[k]); }
 static inline f4 f4_max(f4 a, f4 b) { F4_MAP(a.v[k] > b.v[k] ? a.v[k] : b.v[k]); }
 static inline f4 f4_abs(f4 a) { F4_MAP(fabsf(a.v[k])); }
+static inline void f4_store(float *p, f4 a) { memcpy(p, a.v, sizeof a.v); }
 static inline int f4_le(f4 a, f4 b)
 {
     int m = 0;
@@ -653,6 +730,8 @@ struct ray4 {
     f4 lo_x, lo_y, lo_z, hi_x, hi_y, hi_z; /* o -/+ the query's margin (boxes grown by it) */
     f4 s_max, t_min, zero, one;
     f4 r_m;   /* R grown by its rounding and the margin */
+    f4 r_lo;  /* R shrunk by its rounding and the margin (the "sure" tests) */
+    f4 r_tol; /* R / 1000: how far the float hit values may be off (struct fields4) */
     f4 eps;   /* relative rounding of the float tests, per metre of |dd|_1 */
     f4 m;     /* the margin: rounding of the coordinates themselves (data and ray) */
 };
@@ -673,10 +752,18 @@ static inline int slab4(const struct beam_bvh_wide *n, const struct ray4 *r)
     return f4_le(t0, t1) & ((1 << n->n) - 1);
 }
 
+/* 1D queries: the lanes whose test the float values decide alone (sure), and for them
+ * the hit's values: s_r, s_b from the piece's start, u, sin(theta). */
+struct fields4 {
+    int sure;
+    f4 s_r, s_b, u, sin_t;
+};
+
 /* Lanes of a packet whose pieces may pass the query's test: a superset, since every
  * comparison is widened by a bound on its float rounding (slack = eps |dd|_1 + margin,
  * dd = piece start - ray origin), so the double test that follows decides alone. */
-static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind)
+static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind,
+                              struct fields4 *f)
 {
     f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
     f4 len = f4_load(p->len);
@@ -716,23 +803,67 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
     f4 db = f4_add(f4_add(f4_mul(ddx, bx), f4_mul(ddy, by)), f4_mul(ddz, bz));
     f4 num_r = f4_sub(dw, f4_mul(cw, db)), num_b = f4_sub(f4_mul(cw, dw), db);
     f4 neg = f4_sub(r->zero, slack);
-    f4 hi_b = f4_add(f4_mul(len, sin2), f4_add(slack, f4_mul(r->eps, len)));
-    f4 hi_r = f4_add(f4_mul(r->s_max, sin2), f4_add(slack, f4_mul(r->eps, f4_min(r->s_max, f4_set(1e3f)))));
+    f4 wb = f4_add(slack, f4_mul(r->eps, len)), wr = f4_add(slack, f4_mul(r->eps, f4_min(r->s_max, f4_set(1e3f))));
+    f4 len_b = f4_mul(len, sin2), len_r = f4_mul(r->s_max, sin2);
+    f4 hi_b = f4_add(len_b, wb), hi_r = f4_add(len_r, wr);
     int inside = f4_le(neg, num_b) & f4_le(num_b, hi_b) & f4_le(neg, num_r) & f4_le(num_r, hi_r);
-    return valid & near & inside;
+    int c = valid & near & inside;
+    if (c && f) {
+        /* the same comparisons narrowed by the same bounds: where they hold, the double
+         * test would pass too. The float values stand where their error, at most
+         * slack / sin^2 in s_r and s_b (and slack / sin in u), is below R / 1000, far
+         * inside the kernel's own blur R (and R / 1000 / c in time); else, as at small
+         * angles, the double test recomputes them. */
+        int sure = f4_le(f4_add(f4_abs(e), slack), f4_mul(r->r_lo, sin_t)) & f4_le(slack, num_b) &
+                   f4_le(f4_add(num_b, wb), len_b) & f4_le(slack, num_r) & f4_le(f4_add(num_r, wr), len_r) &
+                   f4_le(slack, f4_mul(r->r_tol, sin2));
+        f->sure = c & sure;
+        if (f->sure) {
+#if defined(__SSE2__)
+            f4 inv = _mm_div_ps(r->one, sin2);
+#else
+            f4 inv;
+            for (int k = 0; k < 4; k++)
+                inv.v[k] = 1.0f / sin2.v[k];
+#endif
+            f->s_r = f4_mul(num_r, inv);
+            f->s_b = f4_mul(num_b, inv);
+            f->u = f4_mul(f4_mul(f4_abs(e), inv), sin_t);
+            f->sin_t = sin_t;
+        }
+    }
+    return c;
 }
 
-/* Test the queued candidates exactly and report the hits, in queue order. Returns 0. */
-static int flush(const struct beam_bvh *t, const struct beam_query *q, const int *queue, int nq, beam_visit_fn visit,
-                 void *ctx)
+/* A queued candidate: the piece, and for a 1D test decided in float (sin_t > 0) its
+ * hit's values (struct fields4). */
+struct candidate {
+    int id;
+    float s_r, s_b, u, sin_t;
+};
+
+/* Test the queued candidates exactly (or take the float values where they decided) and
+ * report the hits, in queue order. Returns 0. */
+static int flush(const struct beam_bvh *t, const struct beam_query *q, const struct candidate *queue, int nq,
+                 beam_visit_fn visit, void *ctx)
 {
     for (int i = 0; i < nq; i++) {
-        struct piece p = piece_of(t, queue[i]);
+        const struct candidate *k = &queue[i];
+        struct piece p = piece_of(t, k->id);
         struct beam_hit h;
         if (p.c->b.medium != q->medium || p.c->b.events > q->max_events)
             continue;
-        if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, &p, &h) : closest(t, q, &p, &h))
+        if (k->sin_t > 0) {
+            h.b = &p.c->b;
+            h.index = p.c->index;
+            h.s_r = h.s_lo = h.s_hi = k->s_r;
+            h.s_b = p.t0 + k->s_b;
+            h.u = k->u;
+            h.sin_theta = k->sin_t;
             visit(ctx, &h);
+        } else if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, &p, &h) : closest(t, q, &p, &h)) {
+            visit(ctx, &h);
+        }
     }
     return 0;
 }
@@ -748,7 +879,9 @@ static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
                      f4_set((float)(1.0 / away_from_zero(q->d.x))), f4_set((float)(1.0 / away_from_zero(q->d.y))),
                      f4_set((float)(1.0 / away_from_zero(q->d.z))), f4_add(ox, mq), f4_add(oy, mq), f4_add(oz, mq),
                      f4_sub(ox, mq), f4_sub(oy, mq), f4_sub(oz, mq), f4_set(s_max + m), f4_set(-m), f4_set(0.0f),
-                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m), f4_set(4e-6f), mq};
+                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m),
+                     f4_set((float)(t->radius * (1.0 - 1e-5)) - m), f4_set((float)(1e-3 * t->radius)), f4_set(4e-6f),
+                     mq};
     return r;
 }
 
@@ -774,7 +907,8 @@ static void query_batch(const struct beam_bvh *t, const struct beam_query *q, in
     }
     if (!t->n_wide || !live)
         return;
-    int queue[BEAM_BATCH][QUEUE], nq[BEAM_BATCH];
+    struct candidate queue[BEAM_BATCH][QUEUE];
+    int nq[BEAM_BATCH];
     memset(nq, 0, sizeof nq);
     struct batch_entry stack[WIDE_STACK];
     int sp = 0;
@@ -812,14 +946,33 @@ static void query_batch(const struct beam_bvh *t, const struct beam_query *q, in
                 int i = __builtin_ctzll(rays);
                 const struct beam_bvh_packet *pk = first;
                 for (int j = 0; j < n->count[k]; j++, pk++) {
-                    int c = candidates4(pk, &r[i], q[i].kind);
+                    struct fields4 f;
+                    f.sure = 0;
+                    int c = candidates4(pk, &r[i], q[i].kind, q[i].kind == BEAM_QUERY_1D ? &f : NULL);
+                    float v[4][4];
+                    int sure = f.sure;
+                    if (sure) {
+                        f4_store(v[0], f.s_r);
+                        f4_store(v[1], f.s_b);
+                        f4_store(v[2], f.u);
+                        f4_store(v[3], f.sin_t);
+                    }
                     for (; c; c &= c - 1) {
                         int l = __builtin_ctz((unsigned)c);
                         const char *b = (const char *)&t->beams[pk->id[l] >> 4];
                         __builtin_prefetch(b);
                         __builtin_prefetch(b + 64);
                         __builtin_prefetch(b + sizeof(struct beam_bvh_beam) - 1);
-                        queue[i][nq[i]++] = pk->id[l];
+                        struct candidate *e = &queue[i][nq[i]++];
+                        e->id = pk->id[l];
+                        if (sure >> l & 1) {
+                            e->s_r = v[0][l];
+                            e->s_b = v[1][l];
+                            e->u = v[2][l];
+                            e->sin_t = v[3][l];
+                        } else {
+                            e->sin_t = 0;
+                        }
                     }
                     if (nq[i] > QUEUE - 4)
                         nq[i] = flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);

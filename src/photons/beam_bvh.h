@@ -49,6 +49,7 @@ struct beam_bvh_node {
     int count;       /* 0 for interior nodes */
     int right;       /* interior: index of the right child */
     int lo, n;       /* the pieces under the node */
+    int sub_wide, sub_packets; /* interior: the wide nodes and packets collapsed from it */
 };
 
 struct beam_bvh_wide;   /* 4-wide query node (beam_bvh.c) */
