@@ -22,6 +22,7 @@
 #include "integrators/integrator.h"
 #include "photons/beam_bvh.h"
 #include "photons/photon_tracer.h"
+#include "photons/progressive.h"
 #include "physics_util.h"
 #include "scene/scene.h"
 
@@ -123,7 +124,8 @@ int main(int argc, char **argv)
         ptpb_film_destroy(g);
     }
     printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
-    /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it) */
+    /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it in
+     * its last, largest iteration) */
     /* the scene's own light paths, R and T_1 (the renderer ends light paths at t_max + T_1) */
     const cJSON *ij = s->integrator.json;
     int paths = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "photons_per_iteration")) > 0
@@ -135,16 +137,24 @@ int main(int argc, char **argv)
                                  s->transient.t_max_ns + (T1 > 0 ? T1 : 0.0), 0};
     struct photon_tracer pt;
     photon_tracer_init(&pt, s, &ps);
-    photon_tracer_run(&pt, s, 0, 2);
+    photon_tracer_run(&pt, s, iterations - 1, 2);
+    /* the last iteration's R (the schedule's defaults: alpha 2/3, beta_R = (1 - beta_t) / 1
+     * with beta_t 0.5): the smallest R dices beams into the most pieces, the largest BVH */
+    const cJSON *ja = cJSON_GetObjectItemCaseSensitive(ij, "alpha");
+    struct progressive sched;
+    progressive_init(&sched, radius > 0 ? radius : 0.05, T1, cJSON_IsNumber(ja) ? ja->valuedouble : 2.0 / 3.0, 0.5,
+                     0.5);
+    for (int i = 1; i < iterations; i++)
+        progressive_advance(&sched);
     struct beam_bvh bvh;
     beam_bvh_init(&bvh);
-    beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, radius > 0 ? radius : 0.05, 2);
+    beam_bvh_build(&bvh, pt.beams.beams, pt.beams.n, sched.R, 2);
     double film_mb = ptpb_scene_film_bytes(s) / 1048576.0;
     double beams_mb = beam_arena_bytes(&pt.beams) / 1048576.0, bvh_mb = beam_bvh_bytes(&bvh) / 1048576.0;
     double held = film_mb + beams_mb + bvh_mb, peak = (peak_kib - floor_kib) / 1024.0;
-    printf("peer memory: film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces) = %.1f MiB (capacities); peak "
+    printf("peer memory: film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces, R %.4f m) = %.1f MiB (capacities); peak "
            "resident of the render (2 threads) %.1f MiB less %.1f MiB of a tiny render = %.1f MiB (%.3f x)\n",
-           film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, held, peak_kib / 1024.0, floor_kib / 1024.0, peak,
+           film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, sched.R, held, peak_kib / 1024.0, floor_kib / 1024.0, peak,
            peak / held);
     if (csv)
         fprintf(csv, "peer_memory,%.1f,%.1f,%.4f\n", held, peak, peak / held);

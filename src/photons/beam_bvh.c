@@ -730,7 +730,9 @@ struct ray4 {
     f4 lo_x, lo_y, lo_z, hi_x, hi_y, hi_z; /* o -/+ the query's margin (boxes grown by it) */
     f4 s_max, t_min, zero, one;
     f4 r_m;   /* R grown by its rounding and the margin */
-    f4 r_lo;  /* R shrunk by its rounding and the margin (the "sure" tests) */
+    f4 r_m2;  /* r_m^2 */
+    f4 r_lo2; /* (R shrunk by its rounding and the margin)^2, -1 if that is <= 0 (the
+                 "sure" tests) */
     f4 r_tol; /* R / 1000: how far the float hit values may be off (struct fields4) */
     f4 eps;   /* relative rounding of the float tests, per metre of |dd|_1 */
     f4 m;     /* the margin: rounding of the coordinates themselves (data and ray) */
@@ -786,15 +788,10 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
     f4 cz = f4_sub(f4_mul(r->dx, by), f4_mul(r->dy, bx));
     f4 sin2 = f4_add(f4_add(f4_mul(cx, cx), f4_mul(cy, cy)), f4_mul(cz, cz));
     f4 e = f4_add(f4_add(f4_mul(ddx, cx), f4_mul(ddy, cy)), f4_mul(ddz, cz));
-#if defined(__SSE2__)
-    f4 sin_t = _mm_sqrt_ps(sin2);
-#else
-    f4 sin_t;
-    for (int k = 0; k < 4; k++)
-        sin_t.v[k] = sqrtf(sin2.v[k]);
-#endif
-    /* u sin = |dd . c| <= R sin */
-    int near = f4_le(f4_abs(e), f4_add(f4_mul(r->r_m, sin_t), slack));
+    /* u sin = |dd . c| <= R sin, squared (no square root on the way to the mask):
+     * |e| - slack <= r_m sin */
+    f4 ae = f4_abs(e), d = f4_sub(ae, slack);
+    int near = f4_le(d, r->zero) | f4_le(f4_mul(d, d), f4_mul(r->r_m2, sin2));
     if (kind == BEAM_QUERY_CHORD)
         return valid & near;
     /* 1D: the closest points inside both segments, on sin^2-scaled parameters */
@@ -814,21 +811,24 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
          * slack / sin^2 in s_r and s_b (and slack / sin in u), is below R / 1000, far
          * inside the kernel's own blur R (and R / 1000 / c in time); else, as at small
          * angles, the double test recomputes them. */
-        int sure = f4_le(f4_add(f4_abs(e), slack), f4_mul(r->r_lo, sin_t)) & f4_le(slack, num_b) &
+        f4 ds = f4_add(ae, slack);
+        int sure = f4_le(f4_mul(ds, ds), f4_mul(r->r_lo2, sin2)) & f4_le(slack, num_b) &
                    f4_le(f4_add(num_b, wb), len_b) & f4_le(slack, num_r) & f4_le(f4_add(num_r, wr), len_r) &
                    f4_le(slack, f4_mul(r->r_tol, sin2));
         f->sure = c & sure;
         if (f->sure) {
 #if defined(__SSE2__)
-            f4 inv = _mm_div_ps(r->one, sin2);
+            f4 inv = _mm_div_ps(r->one, sin2), sin_t = _mm_sqrt_ps(sin2);
 #else
-            f4 inv;
-            for (int k = 0; k < 4; k++)
+            f4 inv, sin_t;
+            for (int k = 0; k < 4; k++) {
                 inv.v[k] = 1.0f / sin2.v[k];
+                sin_t.v[k] = sqrtf(sin2.v[k]);
+            }
 #endif
             f->s_r = f4_mul(num_r, inv);
             f->s_b = f4_mul(num_b, inv);
-            f->u = f4_mul(f4_mul(f4_abs(e), inv), sin_t);
+            f->u = f4_mul(f4_mul(ae, inv), sin_t);
             f->sin_t = sin_t;
         }
     }
@@ -874,14 +874,14 @@ static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
     /* the data's margin (built into the boxes) plus the query's: float rounding of o */
     double o_max = fmax(fabs(q->o.x), fmax(fabs(q->o.y), fabs(q->o.z)));
     float m = t->margin + (float)(1e-6 * o_max), s_max = (float)fmin(q->s_max, 1e30);
+    float r_m = (float)(t->radius * (1.0 + 1e-5)) + m, r_lo = (float)(t->radius * (1.0 - 1e-5)) - m;
     f4 ox = f4_set((float)q->o.x), oy = f4_set((float)q->o.y), oz = f4_set((float)q->o.z), mq = f4_set(m);
     struct ray4 r = {ox, oy, oz, f4_set((float)q->d.x), f4_set((float)q->d.y), f4_set((float)q->d.z),
                      f4_set((float)(1.0 / away_from_zero(q->d.x))), f4_set((float)(1.0 / away_from_zero(q->d.y))),
                      f4_set((float)(1.0 / away_from_zero(q->d.z))), f4_add(ox, mq), f4_add(oy, mq), f4_add(oz, mq),
                      f4_sub(ox, mq), f4_sub(oy, mq), f4_sub(oz, mq), f4_set(s_max + m), f4_set(-m), f4_set(0.0f),
-                     f4_set(1.0f), f4_set((float)(t->radius * (1.0 + 1e-5)) + m),
-                     f4_set((float)(t->radius * (1.0 - 1e-5)) - m), f4_set((float)(1e-3 * t->radius)), f4_set(4e-6f),
-                     mq};
+                     f4_set(1.0f), f4_set(r_m), f4_set(r_m * r_m), f4_set(r_lo > 0 ? r_lo * r_lo : -1.0f),
+                     f4_set((float)(1e-3 * t->radius)), f4_set(4e-6f), mq};
     return r;
 }
 
