@@ -45,6 +45,14 @@
 #define QUEUE 32 /* candidates tested together (beam_bvh_query) */
 #define WIDE_STACK 512 /* a wide node pushes up to 4 children per level */
 #define TASK_PIECES 8192 /* subtrees of more pieces are built, counted and collapsed as tasks */
+/* Builds of fewer beams or pieces run on one thread. The parallel build has about ten
+ * barriers, and where other processes hold the cores (two tests side by side under
+ * ctest -j2) each can cost a scheduler time slice while a thread spins: measured on
+ * test_photon_beams part 2 (10,000 beams, 95k-160k pieces) run twice side by side,
+ * 68 s with the serial build, 109 s with every build parallel. The peer case's builds
+ * (100,000 beams, 460k-630k pieces) are large enough to gain from it. */
+#define PARALLEL_BEAMS 65536
+#define PARALLEL_PIECES 262144
 
 /* min/max without the libm calls (no NaNs here) */
 static inline double mn(double a, double b) { return a < b ? a : b; }
@@ -523,7 +531,8 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     long nb = (long)n;
     size_t np = 0;
-#pragma omp parallel for schedule(static) reduction(+ : np) num_threads(threads > 0 ? threads : 1)
+    int nt = threads > 0 && n >= PARALLEL_BEAMS ? threads : 1;
+#pragma omp parallel for schedule(static) reduction(+ : np) num_threads(nt)
     for (long i = 0; i < nb; i++) {
         double a = 0, b = beams[i].length;
         int c = 0;
@@ -548,7 +557,7 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
         first += c;
     }
     double scale = 0;
-#pragma omp parallel for schedule(static) reduction(max : scale) num_threads(threads > 0 ? threads : 1)
+#pragma omp parallel for schedule(static) reduction(max : scale) num_threads(nt)
     for (long i = 0; i < nb; i++) {
         const struct beam *b = &beams[i];
         double a = 0, e = b->length;
@@ -574,14 +583,15 @@ ptpb_status beam_bvh_build_spans(struct beam_bvh *t, const struct beam *beams, s
     t->margin = (float)(1e-6 * (scale + radius) + 1e-7);
     if (!np)
         return PTPB_OK;
-    ptpb_status st = morton_sort(t, np, threads);
+    nt = threads > 0 && np >= PARALLEL_PIECES ? threads : 1;
+    ptpb_status st = morton_sort(t, np, nt);
     if (st != PTPB_OK)
         return st;
-#pragma omp parallel num_threads(threads > 0 ? threads : 1)
+#pragma omp parallel num_threads(nt)
 #pragma omp single
     build_node(t, 0, 0, np, 0);
-    st = build_wide(t, threads);
-    return st != PTPB_OK ? st : sort_beams(t, n, threads);
+    st = build_wide(t, nt);
+    return st != PTPB_OK ? st : sort_beams(t, n, nt);
 }
 
 /* ---------------------------------------------------------------- queries */
