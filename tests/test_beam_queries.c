@@ -220,10 +220,72 @@ static void test_hit_values(void)
     }
 }
 
+/* A build large enough to run in parallel (>= 65,536 beams, >= 262,144 pieces) gives the
+ * same tree with 2 threads as with 1: the same counts, beam copies byte for byte, and
+ * the same hits in the same order with the same values for 200 rays. */
+static void test_parallel_build(void)
+{
+    enum { N = 70000 };
+    struct beam *beams = calloc(N, sizeof *beams);
+    CHECK(beams != NULL);
+    if (!beams)
+        return;
+    rng r = rng_make(17, 7, 8);
+    for (int i = 0; i < N; i++) {
+        beams[i].o = v3(rng_uniform(&r), rng_uniform(&r), rng_uniform(&r));
+        beams[i].d = sample_uniform_sphere(rng_uniform(&r), rng_uniform(&r));
+        beams[i].length = 0.4 * rng_uniform(&r);
+        beams[i].phi = beams[i].dpdf = rgb_gray(1);
+        beams[i].eta = 1;
+    }
+    struct beam_bvh one, two;
+    beam_bvh_init(&one);
+    beam_bvh_init(&two);
+    CHECK(beam_bvh_build(&one, beams, N, 0.005, 1) == PTPB_OK);
+    CHECK(beam_bvh_build(&two, beams, N, 0.005, 2) == PTPB_OK);
+    int same = one.n_pieces == two.n_pieces && one.n_wide == two.n_wide && one.n_packets == two.n_packets &&
+               one.n_beams == two.n_beams && !memcmp(one.beams, two.beams, one.n_beams * sizeof *one.beams);
+    /* the same hits in the same order with the same values from both trees */
+    static struct record ra, rb;
+    for (int j = 0; j < NR && same; j++) {
+        struct beam_query q = make_query(v3(0, 0, 0), BEAM_QUERY_1D, &r);
+        ra.n = rb.n = 0;
+        beam_bvh_query(&one, &q, record_hit, &ra);
+        beam_bvh_query(&two, &q, record_hit, &rb);
+        int k = ra.n < MAX_HITS ? ra.n : MAX_HITS;
+        same = ra.n == rb.n && !memcmp(ra.index, rb.index, sizeof(int) * (size_t)k) &&
+               !memcmp(ra.s_r, rb.s_r, sizeof(double) * (size_t)k) && !memcmp(ra.s_b, rb.s_b, sizeof(double) * (size_t)k);
+    }
+    printf("parallel build: %zu beams, %zu pieces, %zu wide nodes, %zu packets: 2 threads %s 1 thread\n", one.n_beams,
+           one.n_pieces, one.n_wide, one.n_packets, same ? "the same as" : "DIFFERENT from");
+    CHECK(one.n_pieces >= 262144);
+    CHECK(same);
+    /* and it answers queries: a few rays against brute force */
+    int mismatches = 0, found = 0;
+    for (int j = 0; j < 20; j++) {
+        struct beam_query q = make_query(v3(0, 0, 0), BEAM_QUERY_1D, &r);
+        static struct record rec;
+        rec.n = 0;
+        beam_bvh_query(&two, &q, record_hit, &rec);
+        int expect = 0;
+        for (int i = 0; i < N; i++)
+            expect += brute(&beams[i], &q, 0.005, 0, beams[i].length);
+        found += expect;
+        mismatches += rec.n != expect;
+    }
+    printf("parallel build: %d brute-force hits over 20 rays, %d rays with another count\n", found, mismatches);
+    CHECK(found > 100);
+    CHECK(mismatches == 0);
+    beam_bvh_fini(&one);
+    beam_bvh_fini(&two);
+    free(beams);
+}
+
 int main(void)
 {
     test_batch_equals_single();
     test_hit_values();
+    test_parallel_build();
     test_spans_and_far();
     return check_summary("test_beam_queries");
 }
