@@ -2,9 +2,11 @@
 # Re-creates the README gallery (docs/gallery/) with ptpb's own commands.
 #   tools/gallery.sh            render every scene at its preview preset, then convert
 #   RENDER=0 tools/gallery.sh   only redo the conversions from existing renders
-#   FULL=1 tools/gallery.sh     render the full presets instead (KEEP="soccer juice": keep those) (docs/gallery/full/, ~15 min
-#                               on 2 quiet cores; run it with `chrt -i 0` beside other work:
-#                               the times printed are CPU seconds as well as wall seconds)
+#   FULL=1 tools/gallery.sh     render the full presets instead, into docs/gallery/full/
+#                               (about 75 CPU minutes, 40 min on 2 free cores; beside other
+#                               work run it as `chrt -i 0 ...`: the times printed are CPU
+#                               seconds as well as wall seconds); KEEP="soccer juice" keeps
+#                               those renders from an earlier run
 # Renders go to $GALLERY_TMP (default /tmp/gallery/NAME). Each render's wall time is
 # printed. ffmpeg is used only to turn ptpb video's MP4 into a small animated WebP and to put
 # four of ptpb render's frame PNGs side by side.
