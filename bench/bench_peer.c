@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -103,6 +104,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < 3; k++)
         ref_mean[k] = image_mean(reff, w, h, bins, at[k]);
     double cube_s[2] = {0, 0};
+    double schedule[5]; /* R_1, T_1, alpha, beta_R, beta_T as the render ran them */
     for (int threads = 1; threads <= 2; threads++) {
         ptpb_film *f, *g;
         double t = render_time(path, cube, 1, threads, &f) / iterations;
@@ -120,6 +122,7 @@ int main(int argc, char **argv)
             fprintf(csv, "peer_cube,%d,%d,%d,%d,%d,%.4f,%.4f\n", threads, w, h, bins, iterations, t, 1.0 / t);
             fprintf(csv, "peer_gate,%d,%d,%d,1,%d,%.4f,%.4f\n", threads, w, h, iterations, tg, 1.0 / tg);
         }
+        memcpy(schedule, f->schedule, sizeof schedule);
         ptpb_film_destroy(f);
         ptpb_film_destroy(g);
     }
@@ -131,19 +134,16 @@ int main(int argc, char **argv)
     int paths = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "photons_per_iteration")) > 0
                     ? (int)cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "photons_per_iteration"))
                     : 10000;
-    double radius = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "radius"));
-    double T1 = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(ij, "time_bandwidth"));
+    double T1 = schedule[1];
     struct photon_settings ps = {paths, s->integrator.max_bounces, s->integrator.rr_depth, 0, 0, 1,
                                  s->transient.t_max_ns + (T1 > 0 ? T1 : 0.0), 0};
     struct photon_tracer pt;
     photon_tracer_init(&pt, s, &ps);
     photon_tracer_run(&pt, s, iterations - 1, 2);
-    /* the last iteration's R (the schedule's defaults: alpha 2/3, beta_R = (1 - beta_t) / 1
-     * with beta_t 0.5): the smallest R dices beams into the most pieces, the largest BVH */
-    const cJSON *ja = cJSON_GetObjectItemCaseSensitive(ij, "alpha");
+    /* the last iteration's R, by the render's own schedule: the smallest R dices beams into
+     * the most pieces, the largest BVH */
     struct progressive sched;
-    progressive_init(&sched, radius > 0 ? radius : 0.05, T1, cJSON_IsNumber(ja) ? ja->valuedouble : 2.0 / 3.0, 0.5,
-                     0.5);
+    progressive_init(&sched, schedule[0], schedule[1], schedule[2], schedule[3], schedule[4]);
     for (int i = 1; i < iterations; i++)
         progressive_advance(&sched);
     struct beam_bvh bvh;

@@ -43,13 +43,15 @@ anim() {
         -c:v libwebp -lossless 0 -q:v "$5" -compression_level 6 -loop 0 "$2"
 }
 
-# strip DIR OUT.png B1 B2 B3 B4: four frame PNGs of ptpb render side by side
+# strip DIR OUT.png B1 B2 B3 B4 [WIDTH]: four frame PNGs of ptpb render side by side, each
+# scaled to WIDTH pixels if given
 strip() {
-    d=$1; o=$2; shift 2
+    d=$1; o=$2; w=${7:-}; shift 2
     set -- "$d/frames/frame_$(printf %04d "$1").png" "$d/frames/frame_$(printf %04d "$2").png" \
            "$d/frames/frame_$(printf %04d "$3").png" "$d/frames/frame_$(printf %04d "$4").png"
-    ffmpeg -v error -y -i "$1" -i "$2" -i "$3" -i "$4" -filter_complex \
-        "[0][1][2][3]hstack=inputs=4" -frames:v 1 "$o"
+    f="[0][1][2][3]hstack=inputs=4"
+    [ -z "$w" ] || f="[0]scale=$w:-1[a];[1]scale=$w:-1[b];[2]scale=$w:-1[c];[3]scale=$w:-1[d];[a][b][c][d]hstack=inputs=4"
+    ffmpeg -v error -y -i "$1" -i "$2" -i "$3" -i "$4" -filter_complex "$f" -frames:v 1 "$o"
 }
 
 # ---- FULL=1: each scene at its full preset (the scene file as it is; cornell_fog at 512^2),
@@ -64,13 +66,8 @@ if [ "${FULL:-0}" = 1 ]; then
     render soccer          "$F/soccer"
     render juice           "$F/juice"           --set integrator.iterations=64
     full() {
-        n=$1; shift
-        cp "$F/$n/steady.png" "$FD/${n}_steady.png"
-        d=$F/$n/frames
-        ffmpeg -v error -y -i "$d/frame_$(printf %04d "$1").png" -i "$d/frame_$(printf %04d "$2").png" \
-            -i "$d/frame_$(printf %04d "$3").png" -i "$d/frame_$(printf %04d "$4").png" -filter_complex \
-            "[0]scale=256:-1[a];[1]scale=256:-1[b];[2]scale=256:-1[c];[3]scale=256:-1[d];[a][b][c][d]hstack=inputs=4" \
-            -frames:v 1 "$FD/${n}_frames.png"
+        cp "$F/$1/steady.png" "$FD/${1}_steady.png"
+        strip "$F/$1" "$FD/${1}_frames.png" "$2" "$3" "$4" "$5" 256
     }
     full cornell_fog      6 12 22 31
     full cornell_spheres 32 38 42 50

@@ -83,10 +83,6 @@ void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v
         film_deposit(f, px, py, t_ns, v, p);
         return;
     }
-    if (k == TEMPORAL_BOX) {
-        film_deposit_box(f, px, py, t_ns - h_ns, t_ns + h_ns, v, p);
-        return;
-    }
     size_t pix = (size_t)py * f->width + px;
     f->steady[3 * pix + 0] += v.r;
     f->steady[3 * pix + 1] += v.g;

@@ -25,14 +25,16 @@ const char *temporal_kernel_name(enum temporal_kernel k);
 double temporal_kernel_cdf(enum temporal_kernel k, double h, double x);
 double temporal_kernel_cdf_integral(enum temporal_kernel k, double h, double x);
 
-/* Deposit v arriving at t_ns (pulse emitted at 0) with kernel k of half-width h_ns.
- * u1, u2 in [0, 1): used to sample the emission time of a Gaussian profile. */
+/* film_deposit_kernel for every kernel but the box (and, with h_ns <= 0 or a film
+ * without a window, the histogram). */
 void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
                          const struct emission_profile *p, enum temporal_kernel k, double h_ns, double u1,
                          double u2);
-/* (the box straight to film_deposit_box, which takes the histogram when the film has no
- * window; the other kernels and h_ns <= 0 through film_deposit_smooth: inline, since the
- * photon kernels call it per beam found) */
+/* Deposit v arriving at t_ns (pulse emitted at 0) with kernel k of half-width h_ns.
+ * u1, u2 in [0, 1): used to sample the emission time of a Gaussian profile. Inline, since
+ * the photon kernels call it per beam found: the box goes straight to film_deposit_box
+ * (which takes the histogram when the film has no window), the rest to
+ * film_deposit_smooth. */
 static inline void film_deposit_kernel(struct ptpb_film *f, int px, int py, double t_ns, rgb v,
                                        const struct emission_profile *p, enum temporal_kernel k, double h_ns,
                                        double u1, double u2)

@@ -60,17 +60,22 @@ struct medium_ray {
 
 /* The operations that the kernels call per beam found (phase_eval, the coefficients at
  * a point, medium_tr and medium_transmittance) are inline here: the calls cost as much
- * as their homogeneous bodies. */
+ * as their homogeneous bodies. They switch over the closed enums like the rest, so a new
+ * kind is still a -Wswitch warning at each of them. */
 
 /* Phase function value for light arriving along wi (direction of travel) and leaving
  * along wo (direction of travel); cos_theta = dot(wi, wo). Per steradian. */
 static inline double phase_eval(const struct phase *p, double cos_theta)
 {
-    if (p->type == PHASE_HG) {
+    switch (p->type) {
+    case PHASE_ISOTROPIC:
+        return PTPB_INV_4PI;
+    case PHASE_HG: {
         double g = p->g, denom = 1.0 + g * g - 2.0 * g * cos_theta;
         return PTPB_INV_4PI * (1.0 - g * g) / (denom * sqrt(denom));
     }
-    return PTPB_INV_4PI;
+    }
+    return 0.0;
 }
 /* Sample an outgoing direction of travel given the incoming direction of travel wi;
  * returns the direction, *pdf = phase_eval (the sampling is exact). */
@@ -79,11 +84,23 @@ vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *
 /* Scattering and extinction coefficients at x (per metre). */
 static inline rgb medium_sigma_s_at(const struct medium *m, vec3 x)
 {
-    return m->type == MEDIUM_GRID ? rgb_scale(m->sigma_s, medium_grid_density(m->grid, x)) : m->sigma_s;
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return m->sigma_s;
+    case MEDIUM_GRID:
+        return rgb_scale(m->sigma_s, medium_grid_density(m->grid, x));
+    }
+    return rgb_gray(0.0);
 }
 static inline rgb medium_sigma_t_at(const struct medium *m, vec3 x)
 {
-    return m->type == MEDIUM_GRID ? rgb_scale(m->sigma_t, medium_grid_density(m->grid, x)) : m->sigma_t;
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return m->sigma_t;
+    case MEDIUM_GRID:
+        return rgb_scale(m->sigma_t, medium_grid_density(m->grid, x));
+    }
+    return rgb_gray(0.0);
 }
 /* An upper bound of sigma_t over the medium, per channel (homogeneous: sigma_t). */
 rgb medium_majorant(const struct medium *m);
@@ -122,7 +139,13 @@ static inline rgb medium_transmittance(const struct medium *m, double d)
  * ratio-tracking estimate (grid). */
 static inline rgb medium_tr(const struct medium *m, const struct medium_ray *ray, rng *r)
 {
-    return m->type == MEDIUM_GRID ? grid_tr(m, ray, r) : medium_transmittance(m, ray->tmax);
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return medium_transmittance(m, ray->tmax);
+    case MEDIUM_GRID:
+        return grid_tr(m, ray, r);
+    }
+    return rgb_gray(0.0);
 }
 /* The free-flight density of a scattering event at distance t, averaged over the three
  * channels, as the MIS weights against equiangular sampling use it (per metre):

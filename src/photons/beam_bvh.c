@@ -773,10 +773,12 @@ struct fields4 {
 
 /* Lanes of a packet whose pieces may pass the query's test: a superset, since every
  * comparison is widened by a bound on its float rounding (slack = eps |dd|_1 + margin,
- * dd = piece start - ray origin), so the double test that follows decides alone. */
+ * dd = piece start - ray origin), so the double test that follows decides alone; f
+ * gets the lanes (1D queries only; none for the others) that need no double test. */
 static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind,
                               struct fields4 *f)
 {
+    f->sure = 0;
     f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
     f4 len = f4_load(p->len);
     int valid = f4_le(r->zero, len);
@@ -815,7 +817,7 @@ static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4
     f4 hi_b = f4_add(len_b, wb), hi_r = f4_add(len_r, wr);
     int inside = f4_le(neg, num_b) & f4_le(num_b, hi_b) & f4_le(neg, num_r) & f4_le(num_r, hi_r);
     int c = valid & near & inside;
-    if (c && f) {
+    if (c) {
         /* the same comparisons narrowed by the same bounds: where they hold, the double
          * test would pass too. The float values stand where their error, at most
          * slack / sin^2 in s_r and s_b (and slack / sin in u), is below R / 1000, far
@@ -957,8 +959,7 @@ static void query_batch(const struct beam_bvh *t, const struct beam_query *q, in
                 const struct beam_bvh_packet *pk = first;
                 for (int j = 0; j < n->count[k]; j++, pk++) {
                     struct fields4 f;
-                    f.sure = 0;
-                    int c = candidates4(pk, &r[i], q[i].kind, q[i].kind == BEAM_QUERY_1D ? &f : NULL);
+                    int c = candidates4(pk, &r[i], q[i].kind, &f);
                     float v[4][4];
                     int sure = f.sure;
                     if (sure) {
