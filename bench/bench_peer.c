@@ -154,8 +154,8 @@ int main(int argc, char **argv)
     double held = film_mb + beams_mb + bvh_mb, peak = (peak_kib - floor_kib) / 1024.0;
     printf("peer memory: film %.1f + beams %.1f (%zu) + BVH %.1f (%zu pieces, R %.4f m) = %.1f MiB (capacities); peak "
            "resident of the render (2 threads) %.1f MiB less %.1f MiB of a tiny render = %.1f MiB (%.3f x)\n",
-           film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, sched.R, held, peak_kib / 1024.0, floor_kib / 1024.0, peak,
-           peak / held);
+           film_mb, beams_mb, pt.beams.n, bvh_mb, bvh.n_pieces, sched.R, held, peak_kib / 1024.0, floor_kib / 1024.0,
+           peak, peak / held);
     if (csv)
         fprintf(csv, "peer_memory,%.1f,%.1f,%.4f\n", held, peak, peak / held);
     beam_bvh_fini(&bvh);

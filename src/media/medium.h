@@ -81,26 +81,25 @@ static inline double phase_eval(const struct phase *p, double cos_theta)
  * returns the direction, *pdf = phase_eval (the sampling is exact). */
 vec3 phase_sample(const struct phase *p, vec3 wi, double u1, double u2, double *pdf);
 
+/* The density at x that scales the coefficients (homogeneous: 1). */
+static inline double medium_density_at(const struct medium *m, vec3 x)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return 1.0;
+    case MEDIUM_GRID:
+        return medium_grid_density(m->grid, x);
+    }
+    return 0.0;
+}
 /* Scattering and extinction coefficients at x (per metre). */
 static inline rgb medium_sigma_s_at(const struct medium *m, vec3 x)
 {
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return m->sigma_s;
-    case MEDIUM_GRID:
-        return rgb_scale(m->sigma_s, medium_grid_density(m->grid, x));
-    }
-    return rgb_gray(0.0);
+    return rgb_scale(m->sigma_s, medium_density_at(m, x));
 }
 static inline rgb medium_sigma_t_at(const struct medium *m, vec3 x)
 {
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return m->sigma_t;
-    case MEDIUM_GRID:
-        return rgb_scale(m->sigma_t, medium_grid_density(m->grid, x));
-    }
-    return rgb_gray(0.0);
+    return rgb_scale(m->sigma_t, medium_density_at(m, x));
 }
 /* An upper bound of sigma_t over the medium, per channel (homogeneous: sigma_t). */
 rgb medium_majorant(const struct medium *m);
