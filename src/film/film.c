@@ -118,13 +118,6 @@ void ptpb_film_destroy(struct ptpb_film *f)
     free(f);
 }
 
-static inline void add_bin(double *bins, int j, rgb v, double w)
-{
-    bins[3 * j + 0] += v.r * w;
-    bins[3 * j + 1] += v.g * w;
-    bins[3 * j + 2] += v.b * w;
-}
-
 static double normal_cdf(double x) { return 0.5 * erfc(-x * 0.70710678118654752440); }
 
 /* Gaussian pulse centred at c: each bin gets the Gaussian's integral over it. */
@@ -137,7 +130,7 @@ static void deposit_gaussian(struct ptpb_film *f, double *bins, double c, double
     for (int j = j0; j <= j1; j++) {
         double next = normal_cdf((f->t_min_ns + (j + 1) * f->bin_ns - c) / sigma);
         if (next > prev)
-            add_bin(bins, j, v, next - prev);
+            film_add_bin(bins, j, v, next - prev);
         prev = next;
     }
 }
@@ -150,7 +143,7 @@ static void deposit_continuous(struct ptpb_film *f, double *bins, double on, rgb
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         double covered = b - fmax(a, on);
         if (covered > 0)
-            add_bin(bins, j, v, fmin(covered, f->bin_ns));
+            film_add_bin(bins, j, v, fmin(covered, f->bin_ns));
     }
 }
 
@@ -163,7 +156,7 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
     st[2] += v.b;
     double *bins = f->sums + pix * (size_t)f->bins * 3;
     if (!f->windowed) {
-        add_bin(bins, 0, v, 1.0);
+        film_add_bin(bins, 0, v, 1.0);
         return;
     }
     double t = t_ns + p->t0_ns;
@@ -171,7 +164,7 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
     case PROFILE_PULSE: {
         double x = (t - f->t_min_ns) / f->bin_ns;
         if (x >= 0 && x < f->bins)
-            add_bin(bins, (int)x, v, 1.0);
+            film_add_bin(bins, (int)x, v, 1.0);
         return;
     }
     case PROFILE_GAUSSIAN:
@@ -185,29 +178,6 @@ void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const
 
 /* ---- box-spread deposits (film_deposit_box) */
 
-/* Pulse: bin j gets the overlap of [lo, hi) with it over the box width. In bin units
- * x = (t - t_min) / bin: the first and last bins touched get their partial overlaps, the
- * bins between them the whole weight; parts outside the window are dropped. One division
- * per deposit and no libm calls (the hot path of the box kernel). */
-static void box_pulse(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
-{
-    double x0 = (lo - f->t_min_ns) * f->inv_bin_ns, x1 = (hi - f->t_min_ns) * f->inv_bin_ns;
-    if (!(x1 >= 0) || !(x0 < f->bins) || !(x1 > x0))
-        return;
-    rgb w = rgb_scale(v, 1.0 / (x1 - x0)); /* per bin of overlap */
-    int j0 = x0 > 0 ? (int)x0 : 0, j1 = x1 < f->bins ? (int)x1 : f->bins - 1;
-    double a = x0 > j0 ? x0 : j0;          /* where the box starts inside bin j0 */
-    if (j0 == j1) {
-        double b = x1 < j0 + 1 ? x1 : j0 + 1;
-        add_bin(bins, j0, w, b - a);
-        return;
-    }
-    add_bin(bins, j0, w, j0 + 1 - a);
-    for (int j = j0 + 1; j < j1; j++)
-        add_bin(bins, j, w, 1.0);
-    add_bin(bins, j1, w, (x1 < j1 + 1 ? x1 : j1 + 1) - j1);
-}
-
 /* Integral over arrival times tau < x of the duration of [tau, inf) inside [a, b]. */
 static double covered_integral(double x, double a, double b)
 {
@@ -219,14 +189,14 @@ static double covered_integral(double x, double a, double b)
 }
 
 /* Continuous source switched on at an arrival time uniform in [lo, hi]. */
-__attribute__((noinline)) static void box_continuous(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
+static void box_continuous(struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
 {
     int j0 = film_bin_floor((lo - f->t_min_ns) / f->bin_ns, 0, f->bins);
     for (int j = j0; j < f->bins; j++) {
         double a = f->t_min_ns + j * f->bin_ns, b = a + f->bin_ns;
         double w = (covered_integral(hi, a, b) - covered_integral(lo, a, b)) / (hi - lo);
         if (w > 0)
-            add_bin(bins, j, v, w);
+            film_add_bin(bins, j, v, w);
     }
 }
 
@@ -234,7 +204,7 @@ __attribute__((noinline)) static void box_continuous(struct ptpb_film *f, double
 static double normal_cdf_integral(double x) { return x * normal_cdf(x) + 0.39894228040143267794 * exp(-0.5 * x * x); }
 
 /* Gaussian pulse (sigma) whose centre is uniform in [lo, hi]. */
-__attribute__((noinline)) static void box_gaussian(struct ptpb_film *f, double *bins, double lo, double hi, double sigma, rgb v)
+static void box_gaussian(struct ptpb_film *f, double *bins, double lo, double hi, double sigma, rgb v)
 {
     int j0 = film_bin_floor((lo - 8.0 * sigma - f->t_min_ns) / f->bin_ns, 0, f->bins);
     int j1 = film_bin_floor((hi + 8.0 * sigma - f->t_min_ns) / f->bin_ns, -1, f->bins - 1);
@@ -245,27 +215,16 @@ __attribute__((noinline)) static void box_gaussian(struct ptpb_film *f, double *
         double ia = normal_cdf_integral((a - lo) / sigma) - normal_cdf_integral((a - hi) / sigma);
         double w = sigma * (ib - ia) / (hi - lo);
         if (w > 0)
-            add_bin(bins, j, v, w);
+            film_add_bin(bins, j, v, w);
     }
 }
 
-void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
-                      const struct emission_profile *p)
+void film_deposit_box_shaped(struct ptpb_film *f, double *bins, double lo, double hi, rgb v,
+                             const struct emission_profile *p)
 {
-    if (!(t_hi_ns - t_lo_ns > 1e-12 * (1.0 + fabs(t_hi_ns))) || !f->windowed) {
-        film_deposit(f, px, py, 0.5 * (t_lo_ns + t_hi_ns), v, p);
-        return;
-    }
-    size_t pix = (size_t)py * f->width + px;
-    double *st = f->steady + 3 * pix;
-    st[0] += v.r;
-    st[1] += v.g;
-    st[2] += v.b;
-    double *bins = f->sums + pix * (size_t)f->bins * 3;
-    double lo = t_lo_ns + p->t0_ns, hi = t_hi_ns + p->t0_ns;
     switch (p->type) {
     case PROFILE_PULSE:
-        box_pulse(f, bins, lo, hi, v);
+        film_box_pulse(f, bins, lo, hi, v);
         return;
     case PROFILE_GAUSSIAN:
         box_gaussian(f, bins, lo, hi, profile_sigma_ns(p), v);

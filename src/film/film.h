@@ -13,13 +13,13 @@
 #ifndef PTPB_FILM_FILM_H
 #define PTPB_FILM_FILM_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
 #include "core/spectrum.h"
+#include "lights/light.h"
 #include "ptpb.h"
-
-struct emission_profile;
 
 struct transient_settings {
     int enabled;          /* 0: steady-state render, one bin holding all times */
@@ -90,12 +90,64 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
 /* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
  * sensor at t_ns for a pulse emitted at 0; the profile shifts and shapes it. */
 void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p);
+/* Bin j of a pixel's sums (3 doubles per bin) += w v. */
+static inline void film_add_bin(double *bins, int j, rgb v, double w)
+{
+    bins[3 * j + 0] += v.r * w;
+    bins[3 * j + 1] += v.g * w;
+    bins[3 * j + 2] += v.b * w;
+}
+/* A box of arrival times [lo, hi] (ns, the profile's shift included) of a pulse: bin j
+ * gets the overlap of [lo, hi) with it over the box width. In bin units
+ * x = (t - t_min) / bin: the first and last bins touched get their partial overlaps, the
+ * bins between them the whole weight; parts outside the window are dropped. One division
+ * per deposit and no libm calls. */
+static inline void film_box_pulse(const struct ptpb_film *f, double *bins, double lo, double hi, rgb v)
+{
+    double x0 = (lo - f->t_min_ns) * f->inv_bin_ns, x1 = (hi - f->t_min_ns) * f->inv_bin_ns;
+    if (!(x1 >= 0) || !(x0 < f->bins) || !(x1 > x0))
+        return;
+    rgb w = rgb_scale(v, 1.0 / (x1 - x0)); /* per bin of overlap */
+    int j0 = x0 > 0 ? (int)x0 : 0, j1 = x1 < f->bins ? (int)x1 : f->bins - 1;
+    double a = x0 > j0 ? x0 : j0;          /* where the box starts inside bin j0 */
+    if (j0 == j1) {
+        double b = x1 < j0 + 1 ? x1 : j0 + 1;
+        film_add_bin(bins, j0, w, b - a);
+        return;
+    }
+    film_add_bin(bins, j0, w, j0 + 1 - a);
+    for (int j = j0 + 1; j < j1; j++)
+        film_add_bin(bins, j, w, 1.0);
+    film_add_bin(bins, j1, w, (x1 < j1 + 1 ? x1 : j1 + 1) - j1);
+}
+/* film_deposit_box's part after the steady sum, for any profile (the pulse's is
+ * film_box_pulse; the Gaussian and the continuous source are convolved exactly). */
+void film_deposit_box_shaped(struct ptpb_film *f, double *bins, double lo, double hi, rgb v,
+                             const struct emission_profile *p);
 /* Like film_deposit, for a contribution whose arrival time is spread uniformly over
  * [t_lo_ns, t_hi_ns] (a box temporal kernel, or a 2D beam kernel's chord): each bin gets
  * v times the fraction of the box that reaches it, convolved exactly with the profile.
- * Falls back to film_deposit at the centre when the box has no width. */
-void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
-                      const struct emission_profile *p);
+ * Falls back to film_deposit at the centre when the box has no width. Inline, with the
+ * pulse's case: the photon kernels call it per beam found. */
+static inline void film_deposit_box(struct ptpb_film *f, int px, int py, double t_lo_ns, double t_hi_ns, rgb v,
+                                    const struct emission_profile *p)
+{
+    if (!(t_hi_ns - t_lo_ns > 1e-12 * (1.0 + fabs(t_hi_ns))) || !f->windowed) {
+        film_deposit(f, px, py, 0.5 * (t_lo_ns + t_hi_ns), v, p);
+        return;
+    }
+    size_t pix = (size_t)py * f->width + px;
+    double *st = f->steady + 3 * pix;
+    st[0] += v.r;
+    st[1] += v.g;
+    st[2] += v.b;
+    double *bins = f->sums + pix * (size_t)f->bins * 3;
+    double lo = t_lo_ns + p->t0_ns, hi = t_hi_ns + p->t0_ns;
+    if (p->type == PROFILE_PULSE)
+        film_box_pulse(f, bins, lo, hi, v);
+    else
+        film_deposit_box_shaped(f, bins, lo, hi, v, p);
+}
 /* Record one effective setting of the integrator (film_setting): a number, a boolean or
  * a string under key (borrowed: a string literal). Settings beyond FILM_SETTINGS_MAX are
  * dropped (a debug assert). Not thread safe: call before or after rendering. */

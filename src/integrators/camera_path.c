@@ -42,24 +42,6 @@ void camera_path_deposit(const struct cam *c, double opl, rgb v, int light)
     film_deposit(c->film, c->px, c->py, units_opl_to_ns(opl), v, &c->s->lights[light].profile);
 }
 
-/* A density-estimate contribution: a pulse (histogram) or a temporal kernel of half-width
- * T (the random numbers only where film_deposit_kernel samples an emission time: the box
- * integrates every profile exactly). */
-void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light)
-{
-    if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
-        const struct emission_profile *p = &c->s->lights[light].profile;
-        double u1 = 0.5, u2 = 0.5;
-        if (c->tkernel != TEMPORAL_BOX && p->type == PROFILE_GAUSSIAN) {
-            u1 = rng_uniform(c->r);
-            u2 = rng_uniform(c->r);
-        }
-        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, p, c->tkernel, c->T, u1, u2);
-        return;
-    }
-    camera_path_deposit(c, opl, v, light);
-}
-
 double camera_path_gather_opl(const struct gather *g)
 {
     if (!g->c->unwarp)

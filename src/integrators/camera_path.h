@@ -13,12 +13,12 @@
 
 #include "core/rng.h"
 #include "core/spectrum.h"
+#include "core/units.h"
 #include "core/vec.h"
 #include "film/temporal.h"
 #include "media/medium.h"
+#include "scene/scene.h"
 
-struct ptpb_scene;
-struct ptpb_film;
 struct beam_bvh;
 struct photon_grid;
 struct bsdf;
@@ -100,8 +100,22 @@ double camera_path_gather_opl(const struct gather *g);
  * emission: a pulse into its time bin (skipped if black or not finite). */
 void camera_path_deposit(const struct cam *c, double opl, rgb v, int light);
 /* A density-estimate contribution: a pulse (histogram) or, with c->T > 0, spread by the
- * temporal kernel of half-width T (two numbers from c->r). */
-void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light);
+ * temporal kernel of half-width T (two numbers from c->r, for a Gaussian profile and a
+ * kernel other than the box). Inline: the medium kernels call it per beam found. */
+static inline void camera_path_deposit_kernel(const struct cam *c, double opl, rgb v, int light)
+{
+    if (c->T > 0 && rgb_is_finite(v) && !rgb_is_black(v)) {
+        const struct emission_profile *p = &c->s->lights[light].profile;
+        double u1 = 0.5, u2 = 0.5;
+        if (c->tkernel != TEMPORAL_BOX && p->type == PROFILE_GAUSSIAN) {
+            u1 = rng_uniform(c->r);
+            u2 = rng_uniform(c->r);
+        }
+        film_deposit_kernel(c->film, c->px, c->py, units_opl_to_ns(opl), v, p, c->tkernel, c->T, u1, u2);
+        return;
+    }
+    camera_path_deposit(c, opl, v, light);
+}
 
 /* One camera sample of pixel (c->px, c->py), offset (u, v) in the pixel, drawing from
  * c->r, against c's beams and photons (what camera_path_pass does per sample; the nlos
