@@ -1,6 +1,7 @@
 /* test_beam_queries.c - the beam BVH's query engine (photons/beam_bvh.h) against brute
  * force: batched queries (beam_bvh_query_batch) report exactly the hits of single
- * queries, in the same order per ray, for the 1D, chord and point queries; beams limited
+ * queries, with the same values and in the same order per ray, for the 1D, chord and
+ * point queries, in 4 lanes and (AVX2) in 8; beams limited
  * to spans (beam_bvh_build_spans) report exactly the brute-force hits whose closest point
  * on the beam lies inside the span; beams far from the origin (float rounding of the
  * single-precision tests) lose nothing; the values of 1D hits that the float test decided
@@ -84,11 +85,22 @@ static int middle_half(void *user, const struct beam *b, double *a, double *e)
     return 1;
 }
 
+static int same_record(const struct record *a, const struct record *b)
+{
+    size_t n = (size_t)(a->n < MAX_HITS ? a->n : MAX_HITS);
+    return a->n == b->n && !memcmp(a->index, b->index, sizeof(int) * n) &&
+           !memcmp(a->s_r, b->s_r, sizeof(double) * n) && !memcmp(a->s_b, b->s_b, sizeof(double) * n) &&
+           !memcmp(a->u, b->u, sizeof(double) * n) && !memcmp(a->sin_theta, b->sin_theta, sizeof(double) * n);
+}
+
+/* Batches against single queries, with 4 lanes (SSE) and, where the CPU has AVX2, 8
+ * (pairs of rays); batches of mixed kinds too (they take 4 lanes). */
 static void test_batch_equals_single(void)
 {
     static struct beam beams[NB];
     static struct record single[BEAM_BATCH], batch[BEAM_BATCH];
     const enum beam_query_kind kinds[] = {BEAM_QUERY_1D, BEAM_QUERY_CHORD, BEAM_QUERY_POINT};
+    int widths[2] = {4, beam_bvh_cpu_lanes()}, n_widths = widths[1] == 4 ? 1 : 2;
     rng r = rng_make(5, 1, 2);
     int mismatches = 0, hits = 0;
     for (int k = 0; k < 3; k++) {
@@ -98,7 +110,7 @@ static void test_batch_equals_single(void)
         CHECK(beam_bvh_build(&bvh, beams, NB, 0.04, 2) == PTPB_OK);
         for (int j = 0; j < NR; j++) {
             /* a full batch of neighbouring rays (an 8 x 8 fan, as a tile of camera rays),
-             * a partial one, or 4 rays, in turn */
+             * a partial one (odd: the last pair is half empty), or 4 rays, in turn */
             struct beam_query q[BEAM_BATCH];
             q[0] = make_query(v3(0, 0, 0), kinds[k], &r);
             for (int i = 1; i < BEAM_BATCH; i++) {
@@ -107,24 +119,28 @@ static void test_batch_equals_single(void)
                 q[i].s_max = q[0].s_max * (1.0 - 0.01 * i);
             }
             int n = j % 3 == 0 ? BEAM_BATCH : (j % 3 == 1 ? 37 : 4);
+            if (kinds[k] == BEAM_QUERY_1D && j % 5 == 4)
+                q[n - 1].kind = BEAM_QUERY_CHORD;
             void *ctx[BEAM_BATCH];
             for (int i = 0; i < n; i++) {
                 ctx[i] = &batch[i];
-                single[i].n = batch[i].n = 0;
+                single[i].n = 0;
                 beam_bvh_query(&bvh, &q[i], record_hit, &single[i]);
-            }
-            beam_bvh_query_batch(&bvh, q, n, record_hit, ctx);
-            for (int i = 0; i < n; i++) {
                 hits += single[i].n;
-                if (single[i].n != batch[i].n ||
-                    memcmp(single[i].index, batch[i].index, sizeof(int) * (size_t)(single[i].n < MAX_HITS ? single[i].n : MAX_HITS)) ||
-                    memcmp(single[i].s_r, batch[i].s_r, sizeof(double) * (size_t)(single[i].n < MAX_HITS ? single[i].n : MAX_HITS)))
-                    mismatches++;
+            }
+            for (int w = 0; w < n_widths; w++) {
+                bvh.lanes = widths[w];
+                for (int i = 0; i < n; i++)
+                    batch[i].n = 0;
+                beam_bvh_query_batch(&bvh, q, n, record_hit, ctx);
+                for (int i = 0; i < n; i++)
+                    mismatches += !same_record(&single[i], &batch[i]);
             }
         }
         beam_bvh_fini(&bvh);
     }
-    printf("batched queries: %d hits over 3 x %d batches, %d rays differ from single queries\n", hits, NR, mismatches);
+    printf("batched queries (lanes 4%s): %d hits over 3 x %d batches, %d rays differ from single queries\n",
+           n_widths == 2 ? " and 8" : "", hits, NR, mismatches);
     CHECK(hits > 1000);
     CHECK(mismatches == 0);
 }

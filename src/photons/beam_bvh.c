@@ -81,6 +81,7 @@ void beam_bvh_init(struct beam_bvh *t)
     t->n_nodes = t->cap_nodes = t->n_pieces = t->cap_pieces = t->cap_boxes = 0;
     t->n_wide = t->cap_wide = t->n_packets = t->cap_packets = 0;
     t->margin = 0;
+    t->lanes = beam_bvh_cpu_lanes();
 }
 
 void beam_bvh_fini(struct beam_bvh *t)
@@ -691,7 +692,14 @@ static int near_point(const struct beam_bvh *t, const struct beam_query *q, cons
     return 1;
 }
 
-/* ---------------------------------------------------------------- 4 lanes */
+/* ---------------------------------------------------------------- lanes */
+
+/* The float tests run in lanes: 4 (one ray x the 4 pieces of a packet or the 4 children
+ * of a wide node, SSE) or, where the CPU has AVX2, 8 (two rays of a batch x the same 4;
+ * checked at run time, beam_bvh.lanes). Both widths do the same float operations per
+ * lane in the same order (no FMA), so they find the same candidates with the same
+ * values; the code of the tests and of the batched walk is written once, in
+ * beam_bvh_lanes.inc, and compiled for each width. */
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -701,6 +709,8 @@ static inline f4 f4_load(const float *p) { return _mm_loadu_ps(p); }
 static inline f4 f4_add(f4 a, f4 b) { return _mm_add_ps(a, b); }
 static inline f4 f4_sub(f4 a, f4 b) { return _mm_sub_ps(a, b); }
 static inline f4 f4_mul(f4 a, f4 b) { return _mm_mul_ps(a, b); }
+static inline f4 f4_div(f4 a, f4 b) { return _mm_div_ps(a, b); }
+static inline f4 f4_sqrt(f4 a) { return _mm_sqrt_ps(a); }
 static inline f4 f4_min(f4 a, f4 b) { return _mm_min_ps(a, b); }
 static inline f4 f4_max(f4 a, f4 b) { return _mm_max_ps(a, b); }
 static inline f4 f4_abs(f4 a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
@@ -721,6 +731,8 @@ static inline f4 f4_load(const float *p) { F4_MAP(p[k]); }
 static inline f4 f4_add(f4 a, f4 b) { F4_MAP(a.v[k] + b.v[k]); }
 static inline f4 f4_sub(f4 a, f4 b) { F4_MAP(a.v[k] - b.v[k]); }
 static inline f4 f4_mul(f4 a, f4 b) { F4_MAP(a.v[k] * b.v[k]); }
+static inline f4 f4_div(f4 a, f4 b) { F4_MAP(a.v[k] / b.v[k]); }
+static inline f4 f4_sqrt(f4 a) { F4_MAP(sqrtf(a.v[k])); }
 static inline f4 f4_min(f4 a, f4 b) { F4_MAP(a.v[k] < b.v[k] ? a.v[k] : b.v[k]); }
 static inline f4 f4_max(f4 a, f4 b) { F4_MAP(a.v[k] > b.v[k] ? a.v[k] : b.v[k]); }
 static inline f4 f4_abs(f4 a) { F4_MAP(fabsf(a.v[k])); }
@@ -733,8 +745,11 @@ static inline int f4_le(f4 a, f4 b)
     return m;
 }
 #endif
+/* 4 floats of a node or packet, against one ray: as they are */
+static inline f4 f4_data(const float *p) { return f4_load(p); }
 
-/* The query's ray in float, broadcast to 4 lanes. */
+/* The query's ray in float, broadcast to 4 lanes (the fields are listed once more in
+ * RAY_FIELDS, for the 8-lane pairs). */
 struct ray4 {
     f4 ox, oy, oz, dx, dy, dz, ix, iy, iz;
     f4 lo_x, lo_y, lo_z, hi_x, hi_y, hi_z; /* o -/+ the query's margin (boxes grown by it) */
@@ -747,105 +762,9 @@ struct ray4 {
     f4 eps;   /* relative rounding of the float tests, per metre of |dd|_1 */
     f4 m;     /* the margin: rounding of the coordinates themselves (data and ray) */
 };
-
-/* Bit k set where the ray segment meets child box k (each grown by the query margin). */
-static inline int slab4(const struct beam_bvh_wide *n, const struct ray4 *r)
-{
-    f4 lo = f4_mul(f4_sub(f4_load(n->lo[0]), r->lo_x), r->ix), hi = f4_mul(f4_sub(f4_load(n->hi[0]), r->hi_x), r->ix);
-    f4 t0 = f4_max(r->t_min, f4_min(lo, hi)), t1 = f4_min(r->s_max, f4_max(lo, hi));
-    lo = f4_mul(f4_sub(f4_load(n->lo[1]), r->lo_y), r->iy);
-    hi = f4_mul(f4_sub(f4_load(n->hi[1]), r->hi_y), r->iy);
-    t0 = f4_max(t0, f4_min(lo, hi));
-    t1 = f4_min(t1, f4_max(lo, hi));
-    lo = f4_mul(f4_sub(f4_load(n->lo[2]), r->lo_z), r->iz);
-    hi = f4_mul(f4_sub(f4_load(n->hi[2]), r->hi_z), r->iz);
-    t0 = f4_max(t0, f4_min(lo, hi));
-    t1 = f4_min(t1, f4_max(lo, hi));
-    return f4_le(t0, t1) & ((1 << n->n) - 1);
-}
-
-/* 1D queries: the lanes whose test the float values decide alone (sure), and for them
- * the hit's values: s_r, s_b from the piece's start, u, sin(theta). */
-struct fields4 {
-    int sure;
-    f4 s_r, s_b, u, sin_t;
-};
-
-/* Lanes of a packet whose pieces may pass the query's test: a superset, since every
- * comparison is widened by a bound on its float rounding (slack = eps |dd|_1 + margin,
- * dd = piece start - ray origin), so the double test that follows decides alone; f
- * gets the lanes (1D queries only; none for the others) that need no double test. */
-static inline int candidates4(const struct beam_bvh_packet *p, const struct ray4 *r, enum beam_query_kind kind,
-                              struct fields4 *f)
-{
-    f->sure = 0;
-    f4 ddx = f4_sub(f4_load(p->px), r->ox), ddy = f4_sub(f4_load(p->py), r->oy), ddz = f4_sub(f4_load(p->pz), r->oz);
-    f4 len = f4_load(p->len);
-    int valid = f4_le(r->zero, len);
-    f4 slack = f4_add(r->m, f4_mul(r->eps, f4_add(f4_add(f4_abs(ddx), f4_abs(ddy)), f4_add(f4_abs(ddz), r->one))));
-    if (kind == BEAM_QUERY_POINT) {
-        /* the point's projection on the ray inside the segment, its distance <= R */
-        f4 s = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
-        f4 cx = f4_sub(f4_mul(ddy, r->dz), f4_mul(ddz, r->dy));
-        f4 cy = f4_sub(f4_mul(ddz, r->dx), f4_mul(ddx, r->dz));
-        f4 cz = f4_sub(f4_mul(ddx, r->dy), f4_mul(ddy, r->dx));
-        f4 u2 = f4_add(f4_add(f4_mul(cx, cx), f4_mul(cy, cy)), f4_mul(cz, cz));
-        f4 rr = f4_add(r->r_m, slack);
-        return valid & f4_le(u2, f4_mul(rr, rr)) & f4_le(f4_sub(r->zero, slack), s) &
-               f4_le(s, f4_add(r->s_max, slack));
-    }
-    f4 bx = f4_load(p->dx), by = f4_load(p->dy), bz = f4_load(p->dz);
-    f4 cx = f4_sub(f4_mul(r->dy, bz), f4_mul(r->dz, by));
-    f4 cy = f4_sub(f4_mul(r->dz, bx), f4_mul(r->dx, bz));
-    f4 cz = f4_sub(f4_mul(r->dx, by), f4_mul(r->dy, bx));
-    f4 sin2 = f4_add(f4_add(f4_mul(cx, cx), f4_mul(cy, cy)), f4_mul(cz, cz));
-    f4 e = f4_add(f4_add(f4_mul(ddx, cx), f4_mul(ddy, cy)), f4_mul(ddz, cz));
-    /* u sin = |dd . c| <= R sin, squared (no square root on the way to the mask):
-     * |e| - slack <= r_m sin */
-    f4 ae = f4_abs(e), d = f4_sub(ae, slack);
-    int near = f4_le(d, r->zero) | f4_le(f4_mul(d, d), f4_mul(r->r_m2, sin2));
-    if (kind == BEAM_QUERY_CHORD)
-        return valid & near;
-    /* 1D: the closest points inside both segments, on sin^2-scaled parameters */
-    f4 cw = f4_add(f4_add(f4_mul(r->dx, bx), f4_mul(r->dy, by)), f4_mul(r->dz, bz));
-    f4 dw = f4_add(f4_add(f4_mul(ddx, r->dx), f4_mul(ddy, r->dy)), f4_mul(ddz, r->dz));
-    f4 db = f4_add(f4_add(f4_mul(ddx, bx), f4_mul(ddy, by)), f4_mul(ddz, bz));
-    f4 num_r = f4_sub(dw, f4_mul(cw, db)), num_b = f4_sub(f4_mul(cw, dw), db);
-    f4 neg = f4_sub(r->zero, slack);
-    f4 wb = f4_add(slack, f4_mul(r->eps, len)), wr = f4_add(slack, f4_mul(r->eps, f4_min(r->s_max, f4_set(1e3f))));
-    f4 len_b = f4_mul(len, sin2), len_r = f4_mul(r->s_max, sin2);
-    f4 hi_b = f4_add(len_b, wb), hi_r = f4_add(len_r, wr);
-    int inside = f4_le(neg, num_b) & f4_le(num_b, hi_b) & f4_le(neg, num_r) & f4_le(num_r, hi_r);
-    int c = valid & near & inside;
-    if (c) {
-        /* the same comparisons narrowed by the same bounds: where they hold, the double
-         * test would pass too. The float values stand where their error, at most
-         * slack / sin^2 in s_r and s_b (and slack / sin in u), is below R / 1000, far
-         * inside the kernel's own blur R (and R / 1000 / c in time); else, as at small
-         * angles, the double test recomputes them. */
-        f4 ds = f4_add(ae, slack);
-        int sure = f4_le(f4_mul(ds, ds), f4_mul(r->r_lo2, sin2)) & f4_le(slack, num_b) &
-                   f4_le(f4_add(num_b, wb), len_b) & f4_le(slack, num_r) & f4_le(f4_add(num_r, wr), len_r) &
-                   f4_le(slack, f4_mul(r->r_tol, sin2));
-        f->sure = c & sure;
-        if (f->sure) {
-#if defined(__SSE2__)
-            f4 inv = _mm_div_ps(r->one, sin2), sin_t = _mm_sqrt_ps(sin2);
-#else
-            f4 inv, sin_t;
-            for (int k = 0; k < 4; k++) {
-                inv.v[k] = 1.0f / sin2.v[k];
-                sin_t.v[k] = sqrtf(sin2.v[k]);
-            }
-#endif
-            f->s_r = f4_mul(num_r, inv);
-            f->s_b = f4_mul(num_b, inv);
-            f->u = f4_mul(f4_mul(ae, inv), sin_t);
-            f->sin_t = sin_t;
-        }
-    }
-    return c;
-}
+#define RAY_FIELDS(X)                                                                                                  \
+    X(ox) X(oy) X(oz) X(dx) X(dy) X(dz) X(ix) X(iy) X(iz) X(lo_x) X(lo_y) X(lo_z) X(hi_x) X(hi_y) X(hi_z) X(s_max)     \
+        X(t_min) X(zero) X(one) X(r_m) X(r_m2) X(r_lo2) X(r_tol) X(eps) X(m)
 
 /* A queued candidate: the piece, and for a 1D test decided in float (sin_t > 0) its
  * hit's values (struct fields4). */
@@ -897,113 +816,101 @@ static struct ray4 ray_of(const struct beam_bvh *t, const struct beam_query *q)
     return r;
 }
 
-/* Up to BEAM_BATCH rays walk the tree together: a node is read once for all the rays
- * that reach it, and each ray sees its own hits in the same (depth-first) order as if it
- * walked alone, so a batch reports exactly what the single queries report. Candidates
- * wait in a small queue per ray, their beams prefetched, so that the memory reads of
- * several candidates overlap. */
+/* A walk's node on the stack: the rays that reach it. */
 struct batch_entry {
     int node;
     uint64_t rays; /* the rays that reach the node */
 };
 
-static void query_batch(const struct beam_bvh *t, const struct beam_query *q, int n_rays, beam_visit_fn visit,
-                        void *const *ctx)
+/* 4 lanes: one ray per group of lanes */
+#define W 4
+#define LANES_FN static inline
+#define WALK_FN static
+#include "photons/beam_bvh_lanes.inc"
+#undef W
+#undef LANES_FN
+#undef WALK_FN
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define BVH_HAVE_AVX2 1
+#include <immintrin.h>
+#define AVX2_FN static inline __attribute__((target("avx2"), always_inline))
+typedef __m256 f8;
+AVX2_FN f8 f8_set(float x) { return _mm256_set1_ps(x); }
+AVX2_FN f8 f8_add(f8 a, f8 b) { return _mm256_add_ps(a, b); }
+AVX2_FN f8 f8_sub(f8 a, f8 b) { return _mm256_sub_ps(a, b); }
+AVX2_FN f8 f8_mul(f8 a, f8 b) { return _mm256_mul_ps(a, b); }
+AVX2_FN f8 f8_div(f8 a, f8 b) { return _mm256_div_ps(a, b); }
+AVX2_FN f8 f8_sqrt(f8 a) { return _mm256_sqrt_ps(a); }
+AVX2_FN f8 f8_min(f8 a, f8 b) { return _mm256_min_ps(a, b); }
+AVX2_FN f8 f8_max(f8 a, f8 b) { return _mm256_max_ps(a, b); }
+AVX2_FN f8 f8_abs(f8 a) { return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), a); }
+/* bit k set where a[k] <= b[k] (the predicate of SSE's cmpleps) */
+AVX2_FN int f8_le(f8 a, f8 b) { return _mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_LE_OS)); }
+AVX2_FN void f8_store(float *p, f8 a) { _mm256_storeu_ps(p, a); }
+/* 4 floats of a node or packet, against both rays of a pair: in both halves */
+AVX2_FN f8 f8_data(const float *p)
 {
-    struct ray4 r[BEAM_BATCH];
-    uint64_t live = 0;
-    for (int i = 0; i < n_rays; i++) {
-        r[i] = ray_of(t, &q[i]);
-        if (q[i].s_max > 0)
-            live |= (uint64_t)1 << i;
-    }
-    if (!t->n_wide || !live)
-        return;
-    struct candidate queue[BEAM_BATCH][QUEUE];
-    int nq[BEAM_BATCH];
-    memset(nq, 0, sizeof nq);
-    struct batch_entry stack[WIDE_STACK];
-    int sp = 0;
-    stack[sp++] = (struct batch_entry){0, live};
-    while (sp > 0) {
-        struct batch_entry top = stack[--sp];
-        const struct beam_bvh_wide *n = &t->wide[top.node];
-        uint64_t by_child[4] = {0, 0, 0, 0};
-        int any = 0;
-        for (uint64_t rays = top.rays; rays; rays &= rays - 1) {
-            int i = __builtin_ctzll(rays);
-            int hit = slab4(n, &r[i]);
-            any |= hit;
-            for (; hit; hit &= hit - 1)
-                by_child[__builtin_ctz((unsigned)hit)] |= (uint64_t)1 << i;
-        }
-        /* fetch every child that will be visited before working on the first */
-        for (int h = any; h; h &= h - 1) {
-            int k = __builtin_ctz((unsigned)h);
-            const char *x = n->child[k] >= 0 ? (const char *)&t->wide[n->child[k]]
-                                             : (const char *)&t->packets[-n->child[k] - 1];
-            __builtin_prefetch(x);
-            __builtin_prefetch(x + 64);
-        }
-        /* interior children on the stack (walked in the order 3 .. 0), leaves now */
-        for (int k = 0; k < 4; k++)
-            if ((any >> k & 1) && n->child[k] >= 0)
-                stack[sp++] = (struct batch_entry){n->child[k], by_child[k]};
-        for (; any; any &= any - 1) {
-            int k = __builtin_ctz((unsigned)any);
-            if (n->child[k] >= 0)
-                continue;
-            const struct beam_bvh_packet *first = &t->packets[-n->child[k] - 1];
-            for (uint64_t rays = by_child[k]; rays; rays &= rays - 1) {
-                int i = __builtin_ctzll(rays);
-                const struct beam_bvh_packet *pk = first;
-                for (int j = 0; j < n->count[k]; j++, pk++) {
-                    struct fields4 f;
-                    int c = candidates4(pk, &r[i], q[i].kind, &f);
-                    float v[4][4];
-                    int sure = f.sure;
-                    if (sure) {
-                        f4_store(v[0], f.s_r);
-                        f4_store(v[1], f.s_b);
-                        f4_store(v[2], f.u);
-                        f4_store(v[3], f.sin_t);
-                    }
-                    for (; c; c &= c - 1) {
-                        int l = __builtin_ctz((unsigned)c);
-                        const char *b = (const char *)&t->beams[pk->id[l] >> 4];
-                        __builtin_prefetch(b);
-                        __builtin_prefetch(b + 64);
-                        __builtin_prefetch(b + sizeof(struct beam_bvh_beam) - 1);
-                        struct candidate *e = &queue[i][nq[i]++];
-                        e->id = pk->id[l];
-                        if (sure >> l & 1) {
-                            e->s_r = v[0][l];
-                            e->s_b = v[1][l];
-                            e->u = v[2][l];
-                            e->sin_t = v[3][l];
-                        } else {
-                            e->sin_t = 0;
-                        }
-                    }
-                    if (nq[i] > QUEUE - 4)
-                        nq[i] = flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);
-                }
-            }
-        }
-    }
-    for (int i = 0; i < n_rays; i++)
-        flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);
+    __m128 x = _mm_loadu_ps(p);
+    return _mm256_set_m128(x, x);
+}
+/* Rays a (lanes 0-3) and b (lanes 4-7). */
+struct ray8 {
+#define RAY8_FIELD(name) f8 name;
+    RAY_FIELDS(RAY8_FIELD)
+#undef RAY8_FIELD
+};
+AVX2_FN struct ray8 ray8_pair(const struct ray4 *a, const struct ray4 *b)
+{
+    struct ray8 r;
+#define RAY8_PAIR(name) r.name = _mm256_set_m128(b->name, a->name);
+    RAY_FIELDS(RAY8_PAIR)
+#undef RAY8_PAIR
+    return r;
+}
+#define W 8
+#define LANES_FN AVX2_FN
+#define WALK_FN static __attribute__((target("avx2")))
+#include "photons/beam_bvh_lanes.inc"
+#undef W
+#undef LANES_FN
+#undef WALK_FN
+#endif
+
+int beam_bvh_cpu_lanes(void)
+{
+    const char *env = getenv("PTPB_SIMD");
+    if (env && strcmp(env, "sse") == 0)
+        return 4;
+#if defined(BVH_HAVE_AVX2)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") ? 8 : 4;
+#else
+    return 4;
+#endif
 }
 
 void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_visit_fn visit, void *ctx)
 {
     void *c[1] = {ctx};
-    query_batch(t, q, 1, visit, c);
+    query_batch4(t, q, 1, visit, c);
 }
 
 void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
                           void *const *ctx)
 {
-    for (int i = 0; i < n; i += BEAM_BATCH)
-        query_batch(t, q + i, n - i < BEAM_BATCH ? n - i : BEAM_BATCH, visit, ctx + i);
+    for (int i = 0; i < n; i += BEAM_BATCH) {
+        int m = n - i < BEAM_BATCH ? n - i : BEAM_BATCH;
+#if defined(BVH_HAVE_AVX2)
+        /* pairs of rays share their lanes' test, so they must ask the same kind */
+        int same = 1;
+        for (int k = 1; k < m; k++)
+            same &= q[i + k].kind == q[i].kind;
+        if (t->lanes == 8 && same && m > 1) {
+            query_batch8(t, q + i, m, visit, ctx + i);
+            continue;
+        }
+#endif
+        query_batch4(t, q + i, m, visit, ctx + i);
+    }
 }

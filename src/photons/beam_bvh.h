@@ -77,6 +77,10 @@ struct beam_bvh {
     struct beam_bvh_packet *packets;
     size_t n_packets, cap_packets;
     float margin;              /* single-precision slack of the tests, metres */
+    int lanes;                 /* float lanes of the batched queries: 8 (AVX2: two rays
+                                  x 4 pieces), else 4 (SSE); beam_bvh_init sets
+                                  beam_bvh_cpu_lanes(), a caller may set 4. The hits are
+                                  the same either way. */
 };
 
 /* The part [*t0, *t1] of beam b (parameters, metres along it) that can contribute; 0 if
@@ -132,6 +136,10 @@ void beam_bvh_query(const struct beam_bvh *t, const struct beam_query *q, beam_v
 #define BEAM_BATCH 64
 void beam_bvh_query_batch(const struct beam_bvh *t, const struct beam_query *q, int n, beam_visit_fn visit,
                           void *const *ctx);
+/* The lanes this CPU runs the queries with: 8 where it has AVX2 (checked at run time;
+ * the default build stays portable), 4 otherwise or when the environment variable
+ * PTPB_SIMD is "sse". */
+int beam_bvh_cpu_lanes(void);
 /* Bytes held (capacity). */
 size_t beam_bvh_bytes(const struct beam_bvh *t);
 
