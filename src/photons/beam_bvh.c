@@ -32,6 +32,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <omp.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -218,23 +219,43 @@ static ptpb_status morton_sort(struct beam_bvh *t, size_t np, int threads)
                  spread10((uint32_t)((c.z - lz) * sz));
         idx[i] = (uint32_t)i;
     }
-    /* three passes of 10 bits over the 30-bit codes */
+    /* three passes of 10 bits over the 30-bit codes; each thread counts and moves its own
+     * block of the keys, its bucket's slots after those of the blocks before it: stable,
+     * so the order is the same for any thread count */
+    size_t *count = malloc((size_t)nt * 1024 * sizeof *count);
+    if (!count)
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", np);
     for (int pass = 0; pass < 3; pass++) {
         int shift = 10 * pass;
-        static const uint32_t mask = 1023u;
-        size_t count[1025] = {0};
-        for (size_t i = 0; i < np; i++)
-            count[((key[i] >> shift) & mask) + 1]++;
-        for (int b = 0; b < 1024; b++)
-            count[b + 1] += count[b];
-        for (size_t i = 0; i < np; i++) {
-            size_t d = count[(key[i] >> shift) & mask]++;
-            key2[d] = key[i];
-            idx2[d] = idx[i];
+#pragma omp parallel num_threads(nt)
+        {
+            int id = omp_get_thread_num(), m = omp_get_num_threads();
+            size_t lo = np * (size_t)id / (size_t)m, hi = np * (size_t)(id + 1) / (size_t)m;
+            size_t *c = count + (size_t)id * 1024;
+            memset(c, 0, 1024 * sizeof *c);
+            for (size_t i = lo; i < hi; i++)
+                c[(key[i] >> shift) & 1023u]++;
+#pragma omp barrier
+#pragma omp single
+            {
+                size_t at = 0;
+                for (int b = 0; b < 1024; b++)
+                    for (int k = 0; k < m; k++) {
+                        size_t x = count[(size_t)k * 1024 + b];
+                        count[(size_t)k * 1024 + b] = at;
+                        at += x;
+                    }
+            }
+            for (size_t i = lo; i < hi; i++) {
+                size_t d = c[(key[i] >> shift) & 1023u]++;
+                key2[d] = key[i];
+                idx2[d] = idx[i];
+            }
         }
         uint32_t *tk = key, *ti = idx;
         key = key2, idx = idx2, key2 = tk, idx2 = ti;
     }
+    free(count);
     /* three passes: the sorted keys are in the second half; the build reads the first */
     memcpy(t->codes, key, np * sizeof *key);
     bbox *bx = t->scratch;
@@ -334,6 +355,9 @@ static int gather(const struct beam_bvh *t, int i, int kids[4])
     int n = 2;
     kids[0] = t->nodes[i].first;
     kids[1] = t->nodes[i].right;
+    /* the grandchildren that may be opened (the left ones follow their parents) */
+    __builtin_prefetch(&t->nodes[t->nodes[kids[0]].right]);
+    __builtin_prefetch(&t->nodes[t->nodes[kids[1]].right]);
     while (n < 4) {
         int best = -1;
         double area = -1;
@@ -410,6 +434,12 @@ static void count_wide(struct beam_bvh *t, int i)
 static void collapse(struct beam_bvh *t, size_t w, int i, size_t p)
 {
     int kids[4], n = gather(t, i, kids);
+    /* the beams of the leaf children's pieces (read at random by fill_packet): fetched
+     * together, so that their cache misses overlap */
+    for (int k = 0; k < n; k++)
+        if (is_leaf(t, kids[k]))
+            for (int j = 0; j < t->nodes[kids[k]].n; j++)
+                __builtin_prefetch(&t->src[t->pieces[t->nodes[kids[k]].lo + j].beam]);
     struct beam_bvh_wide *nd = &t->wide[w];
     wide_clear(nd, n);
     size_t cw = w + 1;
