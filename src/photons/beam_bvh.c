@@ -61,7 +61,6 @@ static inline double mx(double a, double b) { return a > b ? a : b; }
 static inline vec3 v_min(vec3 a, vec3 b) { return v3(mn(a.x, b.x), mn(a.y, b.y), mn(a.z, b.z)); }
 static inline vec3 v_max(vec3 a, vec3 b) { return v3(mx(a.x, b.x), mx(a.y, b.y), mx(a.z, b.z)); }
 static inline bbox box_union(bbox a, bbox b) { return (bbox){v_min(a.lo, b.lo), v_max(a.hi, b.hi)}; }
-static inline bbox box_grow(bbox a, vec3 p) { return (bbox){v_min(a.lo, p), v_max(a.hi, p)}; }
 static inline vec3 box_center(const bbox *b) { return v3_scale(v3_add(b->lo, b->hi), 0.5); }
 
 void beam_bvh_init(struct beam_bvh *t)
