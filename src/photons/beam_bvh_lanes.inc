@@ -117,7 +117,8 @@ static inline int NAME(present)(uint64_t rays, int g)
 {
     if (G == 1)
         return 15;
-    return (rays >> (2 * g) & 1 ? 15 : 0) | (rays >> (2 * g + 1) & 1 ? 240 : 0);
+    static const int lanes[4] = {0, 15, 240, 255};
+    return lanes[rays >> (2 * g) & 3];
 }
 
 /* Up to BEAM_BATCH rays walk the tree together: a node is read once for all the rays
@@ -160,10 +161,9 @@ WALK_FN void NAME(query_batch)(const struct beam_bvh *t, const struct beam_query
             int g = __builtin_ctzll(gs) / G;
             int hit = NAME(slab)(n, &r[g]) & NAME(present)(top.rays, g);
             any |= (hit | hit >> 4) & 15;
-            for (; hit; hit &= hit - 1) {
-                int b = __builtin_ctz((unsigned)hit);
-                by_child[b & 3] |= (uint64_t)1 << (G * g + (b >> 2));
-            }
+            /* child k's bit of each ray of the group (bits k and k + 4) to the ray's bit */
+            for (int k = 0; k < 4; k++)
+                by_child[k] |= (uint64_t)((hit >> k & 1) | (G == 2 ? hit >> (k + 3) & 2 : 0)) << (G * g);
         }
         /* fetch every child that will be visited before working on the first */
         for (int h = any; h; h &= h - 1) {
@@ -187,7 +187,7 @@ WALK_FN void NAME(query_batch)(const struct beam_bvh *t, const struct beam_query
                 const struct beam_bvh_packet *pk = first;
                 for (int j = 0; j < n->count[k]; j++, pk++) {
                     struct NAME(fields) f;
-                    int c = NAME(candidates)(pk, &r[g], q[G * g].kind, &f) & in;
+                    int c = NAME(candidates)(pk, &r[g], q[G * g].kind, &f) & in, got = c;
                     float v[4][W];
                     int sure = f.sure;
                     if (sure) {
@@ -213,9 +213,11 @@ WALK_FN void NAME(query_batch)(const struct beam_bvh *t, const struct beam_query
                             e->sin_t = 0;
                         }
                     }
+                    /* a queue that got candidates from this packet may be full (the
+                     * others were not after the last one) */
                     for (int h = 0; h < G; h++) {
                         int i = G * g + h;
-                        if (i < n_rays && nq[i] > QUEUE - 4)
+                        if ((got >> (4 * h) & 15) && nq[i] > QUEUE - 4)
                             nq[i] = flush(t, &q[i], queue[i], nq[i], visit, ctx[i]);
                     }
                 }
