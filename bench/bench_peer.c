@@ -8,7 +8,10 @@
  * 1 bin); the peak resident memory of a render of the cube (2 threads, in a child process,
  * less that of a 4 x 4 pixel render of 10 light paths: the libraries and the scene) next
  * to film + one iteration's beams and BVH as the renderer holds them (capacities).
- * Usage: bench_peer [SCENE] [CSV] [ITERATIONS] */
+ * With SEEDS > 1, the cube is also rendered with seeds 1 .. SEEDS (2 threads), and the
+ * image means' average over them, with its standard error, is compared with the exact
+ * value (one run scatters: see docs/benchmarks.md, the peer case's fourth pass).
+ * Usage: bench_peer [SCENE] [CSV] [ITERATIONS (16)] [SEEDS (0)] */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,7 +30,9 @@
 #include "physics_util.h"
 #include "scene/scene.h"
 
-static double render_time(const char *path, const char *const *set, int n_set, int threads, ptpb_film **out)
+/* Render (seed 0: the scene's own); returns the wall seconds. */
+static double render_seed(const char *path, const char *const *set, int n_set, int threads, uint64_t seed,
+                          ptpb_film **out)
 {
     ptpb_scene *s;
     if (ptpb_scene_load(path, set, n_set, NULL, &s) != PTPB_OK) {
@@ -37,6 +42,8 @@ static double render_time(const char *path, const char *const *set, int n_set, i
     ptpb_render_options o;
     ptpb_render_options_default(&o);
     o.threads = threads;
+    o.seed_set = seed != 0;
+    o.seed = seed;
     double t0 = render_now_seconds();
     if (ptpb_render(s, &o, out) != PTPB_OK) {
         fprintf(stderr, "bench_peer: %s\n", ptpb_error_message());
@@ -45,6 +52,11 @@ static double render_time(const char *path, const char *const *set, int n_set, i
     double t = render_now_seconds() - t0;
     ptpb_scene_destroy(s);
     return t;
+}
+
+static double render_time(const char *path, const char *const *set, int n_set, int threads, ptpb_film **out)
+{
+    return render_seed(path, set, n_set, threads, 0, out);
 }
 
 /* Peak resident memory (KiB) of one render in a child process. */
@@ -79,7 +91,8 @@ int main(int argc, char **argv)
 {
     const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/peer_infinite.json";
     FILE *csv = argc > 2 && argv[2][0] ? fopen(argv[2], "a") : NULL;
-    int iterations = argc > 3 ? atoi(argv[3]) : 4;
+    int iterations = argc > 3 && atoi(argv[3]) > 0 ? atoi(argv[3]) : 16;
+    int n_seeds = argc > 4 ? atoi(argv[4]) : 0;
     char it[64];
     snprintf(it, sizeof it, "integrator.iterations=%d", iterations);
     const char *cube[] = {it};
@@ -127,6 +140,35 @@ int main(int argc, char **argv)
         ptpb_film_destroy(g);
     }
     printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
+    /* the estimator's accuracy: one run's image means scatter (by about 1% at 8 ns after
+     * 16 iterations); their mean over seeds 1 .. n_seeds, with its standard error, tells
+     * whether they are centred on the exact value */
+    if (n_seeds > 1) {
+        double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
+        for (int k = 1; k <= n_seeds; k++) {
+            ptpb_film *f;
+            render_seed(path, cube, 1, 2, (uint64_t)k, &f);
+            const float *d = ptpb_film_data(f);
+            printf("peer seed %d:", k);
+            for (int j = 0; j < 3; j++) {
+                double e = image_mean(d, w, h, bins, at[j]) / ref_mean[j] - 1.0;
+                sum[j] += e;
+                sum2[j] += e * e;
+                printf(" %+.2f%%", 100.0 * e);
+            }
+            printf(" (6, 8, 10 ns)\n");
+            ptpb_film_destroy(f);
+        }
+        for (int j = 0; j < 3; j++) {
+            double m = sum[j] / n_seeds, sd = sqrt(fmax(0.0, (sum2[j] - n_seeds * m * m) / (n_seeds - 1)));
+            printf("peer image mean at %d ns over %d seeds: %+.2f%% +- %.2f%% (standard error; one run's standard "
+                   "deviation %.2f%%) of the exact single scattering\n",
+                   at[j] / 10, n_seeds, 100.0 * m, 100.0 * sd / sqrt((double)n_seeds), 100.0 * sd);
+            if (csv)
+                fprintf(csv, "peer_accuracy_%dns,2,%d,%d,%d,%d,%.5f,%.5f\n", at[j] / 10, w, h, n_seeds, iterations, m,
+                        sd / sqrt((double)n_seeds));
+        }
+    }
     /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it in
      * its last, largest iteration) */
     /* the scene's own light paths, R and T_1 (the renderer ends light paths at t_max + T_1) */

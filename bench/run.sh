@@ -9,7 +9,7 @@ echo "# $(date -u +%Y-%m-%dT%H:%MZ) $(nproc) cores, $(grep -m1 'model name' /pro
 for b in "$build"/bench_*; do
   [ -x "$b" ] || continue
   case "$(basename "$b")" in
-    bench_peer) "$b" "bench/scenes/peer_infinite.json" "$csv" 4 ;;
+    bench_peer) "$b" "bench/scenes/peer_infinite.json" "$csv" 16 ;;
     bench_hetero) "$b" "bench/scenes/smoke_bench.json" "$csv" ;;
     *) "$b" "bench/scenes/cornell_fog_bench.json" "$csv" ;;
   esac

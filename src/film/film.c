@@ -149,12 +149,7 @@ static void deposit_continuous(struct ptpb_film *f, double *bins, double on, rgb
 
 void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p)
 {
-    size_t pix = (size_t)py * f->width + px;
-    double *st = f->steady + 3 * pix;
-    st[0] += v.r;
-    st[1] += v.g;
-    st[2] += v.b;
-    double *bins = f->sums + pix * (size_t)f->bins * 3;
+    double *bins = film_pixel_add_steady(f, px, py, v);
     if (!f->windowed) {
         film_add_bin(bins, 0, v, 1.0);
         return;

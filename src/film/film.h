@@ -90,6 +90,16 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
 /* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
  * sensor at t_ns for a pulse emitted at 0; the profile shifts and shapes it. */
 void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p);
+/* Add v to pixel (px, py)'s steady sum; returns the pixel's bin sums (3 doubles per bin). */
+static inline double *film_pixel_add_steady(struct ptpb_film *f, int px, int py, rgb v)
+{
+    size_t pix = (size_t)py * f->width + px;
+    double *st = f->steady + 3 * pix;
+    st[0] += v.r;
+    st[1] += v.g;
+    st[2] += v.b;
+    return f->sums + pix * (size_t)f->bins * 3;
+}
 /* Bin j of a pixel's sums (3 doubles per bin) += w v. */
 static inline void film_add_bin(double *bins, int j, rgb v, double w)
 {
@@ -136,12 +146,7 @@ static inline void film_deposit_box(struct ptpb_film *f, int px, int py, double 
         film_deposit(f, px, py, 0.5 * (t_lo_ns + t_hi_ns), v, p);
         return;
     }
-    size_t pix = (size_t)py * f->width + px;
-    double *st = f->steady + 3 * pix;
-    st[0] += v.r;
-    st[1] += v.g;
-    st[2] += v.b;
-    double *bins = f->sums + pix * (size_t)f->bins * 3;
+    double *bins = film_pixel_add_steady(f, px, py, v);
     double lo = t_lo_ns + p->t0_ns, hi = t_hi_ns + p->t0_ns;
     if (p->type == PROFILE_PULSE)
         film_box_pulse(f, bins, lo, hi, v);
