@@ -1,7 +1,7 @@
 /* beam_bvh.c - a BVH over diced photon beams (see beam_bvh.h).
  *
  * Build: pieces in beam order, sorted by the 30-bit Morton code of their box centres
- * (stable radix sort); a range splits where the highest bit in which its first and last
+ * (stable radix sort, its passes in parallel blocks); a range splits where the highest bit in which its first and last
  * codes differ turns to 1, with leaves of at most LEAF_MAX pieces; below depth
  * MEDIAN_DEPTH, or where the codes coincide, the range is split in half by count, which
  * bounds the depth by MEDIAN_DEPTH + log2(n) < STACK. Node boxes are made bottom-up.
@@ -17,7 +17,8 @@
  * leaves are packets of up to 4 pieces in SIMD layout: a subtree of at most 4 pieces
  * becomes one packet, and a node takes the children of its largest-area interior child
  * until it has 4.
- * Query: slab test of the segment against the inflated boxes, 4 at a time in float; at a
+ * Query: slab test of the segment against the inflated boxes, 4 at a time in float (two
+ * rays at once in 8 lanes where the CPU has AVX2: beam_bvh_lanes.inc); at a
  * leaf packet, a float test of the 4 pieces with a margin that covers its rounding picks
  * candidates, and each candidate gets the double-precision test (1D queries: unless the
  * float comparisons, narrowed by the same bounds, pass too and the float values lie
