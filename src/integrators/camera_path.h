@@ -69,6 +69,8 @@ struct segment {
  * unbiased (Jarosz et al. 2011, short and long beams). */
 static inline rgb camera_path_segment_tr(const struct segment *g, double s)
 {
+    if (!g->short_ray && medium_closed_form(g->m)) /* medium_tr's closed form, no ray built */
+        return medium_transmittance(g->m, s);
     struct medium_ray ray = {g->o, g->w, s};
     return g->short_ray ? medium_tr_over_mixture(g->m, &ray) : medium_tr(g->m, &ray, g->c->r);
 }

@@ -168,17 +168,6 @@ double medium_reach(const struct medium *m, const struct medium_ray *ray, double
     return 0.0;
 }
 
-int medium_closed_form(const struct medium *m)
-{
-    switch (m->type) {
-    case MEDIUM_HOMOGENEOUS:
-        return 1;
-    case MEDIUM_GRID:
-        return 0;
-    }
-    return 0;
-}
-
 const char *medium_describe(const struct medium *m, char *buf, size_t size)
 {
     if (size > 0)

@@ -169,7 +169,22 @@ double medium_reach(const struct medium *m, const struct medium_ray *ray, double
  * transmittance and the beam kernels' chord integrals have closed forms in sigma_t
  * (medium_transmittance, photons/chord.h) that callers may use; 0: only the operations
  * above apply (sampled point-wise, tracked along segments). */
-int medium_closed_form(const struct medium *m);
+static inline int medium_closed_form(const struct medium *m)
+{
+    switch (m->type) {
+    case MEDIUM_HOMOGENEOUS:
+        return 1;
+    case MEDIUM_GRID:
+        return 0;
+    }
+    return 0;
+}
+/* medium_sigma_s_at(m, o + t d), the point formed only where the coefficients vary (the
+ * photon kernels' visitors call it per beam found). */
+static inline rgb medium_sigma_s_along(const struct medium *m, vec3 o, vec3 d, double t)
+{
+    return medium_closed_form(m) ? m->sigma_s : medium_sigma_s_at(m, v3_madd(o, d, t));
+}
 /* The kind's part of `ptpb info`'s line for the medium (e.g. a grid's resolution, bounds
  * and majorant, ending in ", "; empty for homogeneous media) into buf; returns the unit
  * of the scene's coefficients m->sigma_* (" /m", or " /m per unit density"). */

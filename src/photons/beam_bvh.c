@@ -810,21 +810,24 @@ static int flush(const struct beam_bvh *t, const struct beam_query *q, const str
 {
     for (int i = 0; i < nq; i++) {
         const struct candidate *k = &queue[i];
-        struct piece p = piece_of(t, k->id);
+        const struct beam_bvh_beam *c = &t->beams[k->id >> 4];
         struct beam_hit h;
-        if (p.c->b.medium != q->medium || p.c->b.events > q->max_events)
+        if (c->b.medium != q->medium || c->b.events > q->max_events)
             continue;
         if (k->sin_t > 0) {
-            h.b = &p.c->b;
-            h.index = p.c->index;
+            /* decided in float: only the piece's start is needed */
+            h.b = &c->b;
+            h.index = c->index;
             h.s_r = h.s_lo = h.s_hi = k->s_r;
-            h.s_b = p.t0 + k->s_b;
+            h.s_b = piece_t(c->a, c->step, k->id & 15) + k->s_b;
             h.u = k->u;
             h.sin_theta = k->sin_t;
             visit(ctx, &h);
-        } else if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, &p, &h) : closest(t, q, &p, &h)) {
-            visit(ctx, &h);
+            continue;
         }
+        struct piece p = piece_of(t, k->id);
+        if (q->kind == BEAM_QUERY_POINT ? near_point(t, q, &p, &h) : closest(t, q, &p, &h))
+            visit(ctx, &h);
     }
     return 0;
 }

@@ -25,7 +25,7 @@ static void visit_beam(void *ctx, const struct beam_hit *h)
     const struct beam *b = h->b;
     /* light travels along the beam and leaves towards the camera */
     double ph = phase_eval(&m->phase, -v3_dot(b->d, g->w));
-    rgb sigma_s = medium_sigma_s_at(m, v3_madd(b->o, b->d, h->s_b));
+    rgb sigma_s = medium_sigma_s_along(m, b->o, b->d, h->s_b);
     if (rgb_is_black(sigma_s))
         return;
     rgb tr_b;

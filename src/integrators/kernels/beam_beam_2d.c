@@ -42,7 +42,7 @@ static void visit_beam2d_tracked(const struct segment *g, const struct beam_hit 
     double cs = v3_dot(g->w, b->d), len = h->s_hi - h->s_lo;
     double s_r = h->s_lo + len * rng_uniform(c->r), s_b = h->s_b + (s_r - h->s_r) * cs;
     double delay = m->delay.type != DELAY_NONE ? medium_sample_delay_ns(m, c->r) : 0.0;
-    rgb sigma_s = medium_sigma_s_at(m, v3_madd(g->o, g->w, s_r));
+    rgb sigma_s = medium_sigma_s_along(m, g->o, g->w, s_r);
     if (rgb_is_black(sigma_s) || !(s_b >= 0))
         return;
     rgb tr_b;
