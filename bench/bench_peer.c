@@ -54,11 +54,6 @@ static double render_seed(const char *path, const char *const *set, int n_set, i
     return t;
 }
 
-static double render_time(const char *path, const char *const *set, int n_set, int threads, ptpb_film **out)
-{
-    return render_seed(path, set, n_set, threads, 0, out);
-}
-
 /* Peak resident memory (KiB) of one render in a child process. */
 static long child_peak_kib(const char *path, const char *const *set, int n_set, int threads)
 {
@@ -66,7 +61,7 @@ static long child_peak_kib(const char *path, const char *const *set, int n_set, 
     pid_t pid = fork();
     if (pid == 0) {
         ptpb_film *f;
-        render_time(path, set, n_set, threads, &f);
+        render_seed(path, set, n_set, threads, 0, &f);
         ptpb_film_destroy(f);
         _exit(0);
     }
@@ -120,8 +115,8 @@ int main(int argc, char **argv)
     double schedule[5]; /* R_1, T_1, alpha, beta_R, beta_T as the render ran them */
     for (int threads = 1; threads <= 2; threads++) {
         ptpb_film *f, *g;
-        double t = render_time(path, cube, 1, threads, &f) / iterations;
-        double tg = render_time(path, gate, 4, threads, &g) / iterations;
+        double t = render_seed(path, cube, 1, threads, 0, &f) / iterations;
+        double tg = render_seed(path, gate, 4, threads, 0, &g) / iterations;
         cube_s[threads - 1] = t;
         const float *d = ptpb_film_data(f);
         printf("peer threads=%d cube: %.3f s/iteration; gate (1 bin at 8 ns): %.3f s/iteration (%.3f of the cube)\n",

@@ -90,15 +90,19 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
 /* Add a contribution of value v (radiance x 1 ns-equivalent for pulses) that reaches the
  * sensor at t_ns for a pulse emitted at 0; the profile shifts and shapes it. */
 void film_deposit(struct ptpb_film *f, int px, int py, double t_ns, rgb v, const struct emission_profile *p);
-/* Add v to pixel (px, py)'s steady sum; returns the pixel's bin sums (3 doubles per bin). */
+/* The sums of a pixel's bins (an unfinished film; 3 doubles per bin). */
+static inline double *film_pixel_bins(struct ptpb_film *f, int px, int py)
+{
+    return f->sums + ((size_t)py * f->width + px) * (size_t)f->bins * 3;
+}
+/* Add v to pixel (px, py)'s steady sum; returns film_pixel_bins. */
 static inline double *film_pixel_add_steady(struct ptpb_film *f, int px, int py, rgb v)
 {
-    size_t pix = (size_t)py * f->width + px;
-    double *st = f->steady + 3 * pix;
+    double *st = f->steady + 3 * ((size_t)py * f->width + px);
     st[0] += v.r;
     st[1] += v.g;
     st[2] += v.b;
-    return f->sums + pix * (size_t)f->bins * 3;
+    return film_pixel_bins(f, px, py);
 }
 /* Bin j of a pixel's sums (3 doubles per bin) += w v. */
 static inline void film_add_bin(double *bins, int j, rgb v, double w)
@@ -170,11 +174,5 @@ size_t film_count_nonfinite(const struct ptpb_film *f, size_t *first_pixel, int 
 /* After film_finish: PTPB_ERR_SCENE if a value is not finite (film_count_nonfinite), the
  * message beginning with `who` (the scene path) when not NULL. */
 ptpb_status film_check_finite(const struct ptpb_film *f, const char *who);
-
-/* The sums of a pixel's bins (an unfinished film). */
-static inline double *film_pixel_bins(struct ptpb_film *f, int px, int py)
-{
-    return f->sums + ((size_t)py * f->width + px) * (size_t)f->bins * 3;
-}
 
 #endif

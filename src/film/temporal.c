@@ -61,13 +61,6 @@ double temporal_kernel_cdf_integral(enum temporal_kernel k, double h, double x)
     return 0.0;
 }
 
-static void add(double *bins, int j, rgb v, double w)
-{
-    bins[3 * j + 0] += v.r * w;
-    bins[3 * j + 1] += v.g * w;
-    bins[3 * j + 2] += v.b * w;
-}
-
 /* Bins j0..j1 that the kernel around c touches (continuous: to the end). */
 static void bin_range(const struct ptpb_film *f, double lo, double hi, int *j0, int *j1)
 {
@@ -83,11 +76,7 @@ void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v
         film_deposit(f, px, py, t_ns, v, p);
         return;
     }
-    size_t pix = (size_t)py * f->width + px;
-    f->steady[3 * pix + 0] += v.r;
-    f->steady[3 * pix + 1] += v.g;
-    f->steady[3 * pix + 2] += v.b;
-    double *bins = film_pixel_bins(f, px, py);
+    double *bins = film_pixel_add_steady(f, px, py, v);
     double c = t_ns + p->t0_ns;
     if (p->type == PROFILE_GAUSSIAN) /* sample the emission time (Box-Muller) */
         c += profile_sigma_ns(p) * sqrt(-2.0 * log1p(-u1)) * cos(2.0 * 3.14159265358979323846 * u2);
@@ -97,7 +86,7 @@ void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v
         j1 = f->bins - 1;
         for (int j = j0; j <= j1; j++) {
             double a = f->t_min_ns + j * f->bin_ns - c, b = a + f->bin_ns;
-            add(bins, j, v, temporal_kernel_cdf_integral(k, h_ns, b) - temporal_kernel_cdf_integral(k, h_ns, a));
+            film_add_bin(bins, j, v, temporal_kernel_cdf_integral(k, h_ns, b) - temporal_kernel_cdf_integral(k, h_ns, a));
         }
         return;
     }
@@ -106,6 +95,6 @@ void film_deposit_smooth(struct ptpb_film *f, int px, int py, double t_ns, rgb v
         double a = f->t_min_ns + j * f->bin_ns - c, b = a + f->bin_ns;
         double w = temporal_kernel_cdf(k, h_ns, b) - temporal_kernel_cdf(k, h_ns, a);
         if (w > 0)
-            add(bins, j, v, w);
+            film_add_bin(bins, j, v, w);
     }
 }

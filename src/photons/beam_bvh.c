@@ -1,8 +1,9 @@
 /* beam_bvh.c - a BVH over diced photon beams (see beam_bvh.h).
  *
  * Build: pieces in beam order, sorted by the 30-bit Morton code of their box centres
- * (stable radix sort, its passes in parallel blocks); a range splits where the highest bit in which its first and last
- * codes differ turns to 1, with leaves of at most LEAF_MAX pieces; below depth
+ * (stable radix sort, its passes in parallel blocks); a range splits where the highest
+ * bit in which its first and last codes differ turns to 1, with leaves of at most
+ * LEAF_MAX pieces; below depth
  * MEDIAN_DEPTH, or where the codes coincide, the range is split in half by count, which
  * bounds the depth by MEDIAN_DEPTH + log2(n) < STACK. Node boxes are made bottom-up.
  * (A binned SAH was used before: 2-3x the build time, no faster queries at these sizes,
@@ -73,6 +74,8 @@ void beam_bvh_init(struct beam_bvh *t)
     t->codes = t->order = NULL;
     t->scratch = NULL;
     t->cap_codes = t->cap_order = t->cap_scratch = 0;
+    t->radix = NULL;
+    t->cap_radix = 0;
     t->radius = 0;
     t->nodes = NULL;
     t->pieces = NULL;
@@ -97,6 +100,7 @@ void beam_bvh_fini(struct beam_bvh *t)
     free(t->codes);
     free(t->order);
     free(t->scratch);
+    free(t->radix);
     beam_bvh_init(t);
 }
 
@@ -125,7 +129,7 @@ size_t beam_bvh_bytes(const struct beam_bvh *t)
            t->cap_wide * sizeof *t->wide +
            t->cap_packets * sizeof *t->packets + t->cap_beams * sizeof *t->beams +
            t->cap_remap * sizeof(int) + (t->cap_codes + t->cap_order) * sizeof(uint32_t) +
-           t->cap_scratch * sizeof(bbox);
+           t->cap_scratch * sizeof(bbox) + t->cap_radix * sizeof *t->radix;
 }
 
 
@@ -222,9 +226,9 @@ static ptpb_status morton_sort(struct beam_bvh *t, size_t np, int threads)
     /* three passes of 10 bits over the 30-bit codes; each thread counts and moves its own
      * block of the keys, its bucket's slots after those of the blocks before it: stable,
      * so the order is the same for any thread count */
-    size_t *count = malloc((size_t)nt * 1024 * sizeof *count);
-    if (!count)
+    if (!buffer_reserve((void **)&t->radix, &t->cap_radix, (size_t)nt * 1024, sizeof *t->radix, 0))
         return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu beam pieces", np);
+    size_t *count = t->radix;
     for (int pass = 0; pass < 3; pass++) {
         int shift = 10 * pass;
 #pragma omp parallel num_threads(nt)
@@ -255,7 +259,6 @@ static ptpb_status morton_sort(struct beam_bvh *t, size_t np, int threads)
         uint32_t *tk = key, *ti = idx;
         key = key2, idx = idx2, key2 = tk, idx2 = ti;
     }
-    free(count);
     /* three passes: the sorted keys are in the second half; the build reads the first */
     memcpy(t->codes, key, np * sizeof *key);
     bbox *bx = t->scratch;
@@ -893,6 +896,8 @@ struct ray8 {
     RAY_FIELDS(RAY8_FIELD)
 #undef RAY8_FIELD
 };
+/* every field of struct ray4 is listed in RAY_FIELDS */
+_Static_assert(sizeof(struct ray8) == 2 * sizeof(struct ray4), "RAY_FIELDS names every field of struct ray4");
 AVX2_FN struct ray8 ray8_pair(const struct ray4 *a, const struct ray4 *b)
 {
     struct ray8 r;

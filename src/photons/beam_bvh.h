@@ -65,6 +65,8 @@ struct beam_bvh {
     uint32_t *codes, *order;   /* build scratch: Morton codes of the pieces, sort order */
     void *scratch;
     size_t cap_codes, cap_order, cap_scratch;
+    size_t *radix;             /* build scratch: the radix sort's bucket counts per thread */
+    size_t cap_radix;
     double radius;             /* R the boxes are inflated by */
     struct beam_bvh_node *nodes;
     size_t n_nodes, cap_nodes;
