@@ -2,16 +2,19 @@
  * medium (sigma_s 0.5, sigma_a 0.1 /m, isotropic), a point light, the camera inside,
  * 64 x 64 pixels, 200 bins of 0.1 ns (0-20 ns, unwarped), beam x beam 1D, 1e5 light paths
  * per iteration, max_bounces 1, R_1 5 cm, temporal box T_1 0.15 ns.
- * Prints, for 1 and 2 threads: seconds per iteration of the whole cube; the image means at
- * 6, 8 and 10 ns against the exact single scattering (tests/physics_util.c, equiangular
- * quadrature); seconds per iteration of one 0.1 ns gate at 8 ns (t_min 7.95, t_max 8.05,
- * 1 bin); the peak resident memory of a render of the cube (2 threads, in a child process,
- * less that of a 4 x 4 pixel render of 10 light paths: the libraries and the scene) next
- * to film + one iteration's beams and BVH as the renderer holds them (capacities).
- * With SEEDS > 1, the cube is also rendered with seeds 1 .. SEEDS (2 threads), and the
- * image means' average over them, with its standard error, is compared with the exact
- * value (one run scatters: see docs/benchmarks.md, the peer case's fourth pass).
- * Usage: bench_peer [SCENE] [CSV] [ITERATIONS (16)] [SEEDS (0)] */
+ * Prints, for 1 and 2 threads: seconds per iteration of the whole cube (two runs each,
+ * in turn: the faster counts); seconds per iteration of one 0.1 ns gate at 8 ns (t_min
+ * 7.95, t_max 8.05, 1 bin); the peak resident memory of a render of the cube (2 threads,
+ * in a child process, less that of a 4 x 4 pixel render of 10 light paths: the libraries
+ * and the scene) next to film + one iteration's beams and BVH as the renderer holds them
+ * (capacities); the image means at 6, 8 and 10 ns against the exact single scattering
+ * (tests/physics_util.c, equiangular quadrature).
+ * The accuracy: one run's image means scatter (a single 16-iteration run by about 1% at
+ * 8 and 10 ns, see docs/benchmarks.md), so they are given for seeds 1 .. SEEDS (2 threads;
+ * seed 1 is the scene's own, the 2-thread render above), with their average, its standard
+ * error, one run's standard deviation, and the seed average's distance to the exact value
+ * in standard errors: the estimator is centred on the exact value when that is small.
+ * Usage: bench_peer [SCENE] [CSV] [ITERATIONS (16)] [SEEDS (8)] */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -87,7 +90,7 @@ int main(int argc, char **argv)
     const char *path = argc > 1 && argv[1][0] ? argv[1] : "bench/scenes/peer_infinite.json";
     FILE *csv = argc > 2 && argv[2][0] ? fopen(argv[2], "a") : NULL;
     int iterations = argc > 3 && atoi(argv[3]) > 0 ? atoi(argv[3]) : 16;
-    int n_seeds = argc > 4 ? atoi(argv[4]) : 0;
+    int n_seeds = argc > 4 && argv[4][0] ? atoi(argv[4]) : 8;
     char it[64];
     snprintf(it, sizeof it, "integrator.iterations=%d", iterations);
     const char *cube[] = {it};
@@ -111,58 +114,71 @@ int main(int argc, char **argv)
     const int at[3] = {60, 80, 100}; /* bins [6, 6.1), [8, 8.1), [10, 10.1) ns */
     for (int k = 0; k < 3; k++)
         ref_mean[k] = image_mean(reff, w, h, bins, at[k]);
-    double cube_s[2] = {0, 0};
+    /* the cube with 1 and 2 threads, twice in turn (1, 2, 1, 2): the host's speed drifts,
+     * so each count keeps its faster run and the scaling compares those */
+    double cube_s[2] = {INFINITY, INFINITY}, gate_s[2];
     double schedule[5]; /* R_1, T_1, alpha, beta_R, beta_T as the render ran them */
-    for (int threads = 1; threads <= 2; threads++) {
-        ptpb_film *f, *g;
-        double t = render_seed(path, cube, 1, threads, 0, &f) / iterations;
-        double tg = render_seed(path, gate, 4, threads, 0, &g) / iterations;
-        cube_s[threads - 1] = t;
-        const float *d = ptpb_film_data(f);
-        printf("peer threads=%d cube: %.3f s/iteration; gate (1 bin at 8 ns): %.3f s/iteration (%.3f of the cube)\n",
-               threads, t, tg, tg / t);
-        for (int k = 0; k < 3; k++) {
-            double m = image_mean(d, w, h, bins, at[k]);
-            printf("peer threads=%d image mean at %d ns: %.6g, exact single scattering %.6g (%+.2f%%)\n", threads,
-                   at[k] / 10, m, ref_mean[k], 100.0 * (m / ref_mean[k] - 1.0));
+    ptpb_film *seed1 = NULL; /* the 2-thread cube: the scene's seed 1 */
+    for (int run = 0; run < 2; run++)
+        for (int threads = 1; threads <= 2; threads++) {
+            ptpb_film *f;
+            double t = render_seed(path, cube, 1, threads, 0, &f) / iterations;
+            printf("peer threads=%d cube, run %d: %.3f s/iteration\n", threads, run + 1, t);
+            cube_s[threads - 1] = fmin(cube_s[threads - 1], t);
+            memcpy(schedule, f->schedule, sizeof schedule);
+            if (threads == 2 && !seed1)
+                seed1 = f;
+            else
+                ptpb_film_destroy(f);
         }
+    for (int threads = 1; threads <= 2; threads++) {
+        ptpb_film *g;
+        double t = cube_s[threads - 1], tg = render_seed(path, gate, 4, threads, 0, &g) / iterations;
+        gate_s[threads - 1] = tg;
+        printf("peer threads=%d cube: %.3f s/iteration (the faster run); gate (1 bin at 8 ns): %.3f s/iteration "
+               "(%.3f of the cube)\n",
+               threads, t, tg, tg / t);
         if (csv) {
             fprintf(csv, "peer_cube,%d,%d,%d,%d,%d,%.4f,%.4f\n", threads, w, h, bins, iterations, t, 1.0 / t);
             fprintf(csv, "peer_gate,%d,%d,%d,1,%d,%.4f,%.4f\n", threads, w, h, iterations, tg, 1.0 / tg);
         }
-        memcpy(schedule, f->schedule, sizeof schedule);
-        ptpb_film_destroy(f);
         ptpb_film_destroy(g);
     }
+    (void)gate_s;
     printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
-    /* the estimator's accuracy: one run's image means scatter (by about 1% at 8 ns after
-     * 16 iterations); their mean over seeds 1 .. n_seeds, with its standard error, tells
-     * whether they are centred on the exact value */
-    if (n_seeds > 1) {
-        double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
-        for (int k = 1; k <= n_seeds; k++) {
-            ptpb_film *f;
+    /* the estimator's accuracy over seeds 1 .. n_seeds (the same for any thread count: the
+     * render's random numbers depend on the indices only) */
+    if (n_seeds < 1)
+        n_seeds = 1;
+    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
+    const double tol[3] = {0.02, 0.01, 0.01}; /* issue 8: 2% at 6 ns, 1% at 8 and 10 ns */
+    int inside[3] = {0, 0, 0};
+    for (int k = 1; k <= n_seeds; k++) {
+        ptpb_film *f = seed1;
+        if (k > 1)
             render_seed(path, cube, 1, 2, (uint64_t)k, &f);
-            const float *d = ptpb_film_data(f);
-            printf("peer seed %d:", k);
-            for (int j = 0; j < 3; j++) {
-                double e = image_mean(d, w, h, bins, at[j]) / ref_mean[j] - 1.0;
-                sum[j] += e;
-                sum2[j] += e * e;
-                printf(" %+.2f%%", 100.0 * e);
-            }
-            printf(" (6, 8, 10 ns)\n");
-            ptpb_film_destroy(f);
-        }
+        const float *d = ptpb_film_data(f);
+        printf("peer seed %d image means against the exact single scattering:", k);
         for (int j = 0; j < 3; j++) {
-            double m = sum[j] / n_seeds, sd = sqrt(fmax(0.0, (sum2[j] - n_seeds * m * m) / (n_seeds - 1)));
-            printf("peer image mean at %d ns over %d seeds: %+.2f%% +- %.2f%% (standard error; one run's standard "
-                   "deviation %.2f%%) of the exact single scattering\n",
-                   at[j] / 10, n_seeds, 100.0 * m, 100.0 * sd / sqrt((double)n_seeds), 100.0 * sd);
-            if (csv)
-                fprintf(csv, "peer_accuracy_%dns,2,%d,%d,%d,%d,%.5f,%.5f\n", at[j] / 10, w, h, n_seeds, iterations, m,
-                        sd / sqrt((double)n_seeds));
+            double e = image_mean(d, w, h, bins, at[j]) / ref_mean[j] - 1.0;
+            sum[j] += e;
+            sum2[j] += e * e;
+            inside[j] += fabs(e) <= tol[j];
+            printf(" %+.2f%%", 100.0 * e);
         }
+        printf(" (6, 8, 10 ns)\n");
+        ptpb_film_destroy(f);
+    }
+    for (int j = 0; j < 3; j++) {
+        double m = sum[j] / n_seeds;
+        double sd = n_seeds > 1 ? sqrt(fmax(0.0, (sum2[j] - n_seeds * m * m) / (n_seeds - 1))) : 0.0;
+        double se = sd / sqrt((double)n_seeds);
+        printf("peer image mean at %d ns over %d seeds: %+.2f%% +- %.2f%% (standard error, %.1f of them from the exact "
+               "value; one run's standard deviation %.2f%%; %d of %d runs within %.0f%%)\n",
+               at[j] / 10, n_seeds, 100.0 * m, 100.0 * se, se > 0 ? fabs(m) / se : 0.0, 100.0 * sd, inside[j], n_seeds,
+               100.0 * tol[j]);
+        if (csv)
+            fprintf(csv, "peer_accuracy_%dns,2,%d,%d,%d,%d,%.5f,%.5f\n", at[j] / 10, w, h, n_seeds, iterations, m, se);
     }
     /* what one iteration holds: the film, the beams, the BVH (as the renderer builds it in
      * its last, largest iteration) */
