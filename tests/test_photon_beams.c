@@ -242,7 +242,8 @@ static void test_bvh_brute_force(void)
         for (int i = 0; i < NB; i++) {
             vec3 o = v3(rng_uniform(&r), rng_uniform(&r), rng_uniform(&r));
             vec3 d = sample_uniform_sphere(rng_uniform(&r), rng_uniform(&r));
-            beams[i] = (struct beam){o, d, kind ? 0.0 : 0.3 * rng_uniform(&r), rgb_gray(1), rgb_gray(1), 0, 1, 0, 0, 0};
+            beams[i] = (struct beam){.o = o, .d = d, .length = kind ? 0.0 : 0.3 * rng_uniform(&r), .phi = rgb_gray(1),
+                                     .dpdf = rgb_gray(1), .opl0 = 0, .eta = 1};
         }
         struct beam_bvh bvh;
         beam_bvh_init(&bvh);

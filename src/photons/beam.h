@@ -21,9 +21,11 @@
 
 struct medium;
 
+/* Field order: what the kernels read at every hit first (d .. events), then o and length
+ * (the exact tests and chords): with the BVH's copy (photons/beam_bvh.h) the hot fields
+ * share two cache lines. */
 struct beam {
-    vec3 o, d;       /* origin, unit direction of travel */
-    double length;   /* metres: to the sampled scattering vertex (short) or surface (long) */
+    vec3 d;          /* unit direction of travel */
     rgb phi;         /* flux entering the segment, W (already divided by the path count);
                         short beams: the path's thr (media/spectral.h), long beams and
                         points: its weight beta */
@@ -34,6 +36,8 @@ struct beam {
     int medium;      /* index into the scene media */
     int light;       /* index of the emitting light (its profile is applied at the film) */
     int events;      /* scattering events (surface or medium) before o; 0 = from the light */
+    vec3 o;          /* origin */
+    double length;   /* metres: to the sampled scattering vertex (short) or surface (long) */
 };
 
 struct beam_arena {

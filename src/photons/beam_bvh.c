@@ -35,6 +35,7 @@
 #include <float.h>
 #include <math.h>
 #include <omp.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -509,8 +510,17 @@ static ptpb_status sort_beams(struct beam_bvh *t, size_t n, int threads)
             if (t->remap[b] < 0)
                 t->remap[b] = (int)m++;
         }
-    if (!buffer_reserve((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams, 0))
-        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+    if (m > t->cap_beams) { /* aligned (no realloc: every copy is rewritten below) */
+        size_t cap = m + m / 2, bytes;
+        if (!size_mul_ok(cap, sizeof *t->beams, &bytes))
+            return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+        void *q = aligned_alloc(_Alignof(struct beam_bvh_beam), bytes);
+        if (!q)
+            return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
+        free(t->beams);
+        t->beams = q;
+        t->cap_beams = cap;
+    }
     /* each loop below writes each target once: in parallel */
     long nb = (long)n, np = (long)t->n_pieces, npk = (long)t->n_packets;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1)
@@ -898,6 +908,8 @@ struct ray8 {
 };
 /* every field of struct ray4 is listed in RAY_FIELDS */
 _Static_assert(sizeof(struct ray8) == 2 * sizeof(struct ray4), "RAY_FIELDS names every field of struct ray4");
+_Static_assert(sizeof(struct beam_bvh_beam) == 192 && offsetof(struct beam_bvh_beam, b.o) == 128,
+               "a beam copy's hot fields fill its first two cache lines, o starts the third");
 AVX2_FN struct ray8 ray8_pair(const struct ray4 *a, const struct ray4 *b)
 {
     struct ray8 r;

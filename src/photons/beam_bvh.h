@@ -34,12 +34,17 @@ struct beam_piece {
 };
 
 /* The BVH's copy of a beam that has pieces: its span [a, e] is diced into m pieces of
- * step (e - a) / m, piece j covering [a + step j, a + step (j + 1)) (the last one to e). */
+ * step (e - a) / m, piece j covering [a + step j, a + step (j + 1)) (the last one to e).
+ * Three cache lines, aligned: a hit decided in float and the kernel that takes it read the
+ * first two only (a, step, index and the beam's fields up to events), an exact test also
+ * the third (o, length, e). */
 struct beam_bvh_beam {
-    struct beam b;
-    double a, e, step;
-    int m;
+    _Alignas(64) double a;
+    double step;
     int index;       /* in the beams the BVH was built over */
+    int m;
+    struct beam b;
+    double e;
 };
 
 /* The binary build tree (scratch): node i covers pieces [lo, lo + n). */

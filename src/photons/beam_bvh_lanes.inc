@@ -201,7 +201,8 @@ WALK_FN void NAME(query_batch)(const struct beam_bvh *t, const struct beam_query
                         const char *b = (const char *)&t->beams[id >> 4];
                         __builtin_prefetch(b);
                         __builtin_prefetch(b + 64);
-                        __builtin_prefetch(b + sizeof(struct beam_bvh_beam) - 1);
+                        if (!(sure >> l & 1)) /* the exact test reads o (third line) */
+                            __builtin_prefetch(b + 128);
                         struct candidate *e = &queue[i][nq[i]++];
                         e->id = id;
                         if (sure >> l & 1) {
