@@ -32,4 +32,25 @@ static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem
     return 1;
 }
 
+/* Like buffer_reserve for a block aligned to `align` bytes (a power of two that divides
+ * elem, e.g. a cache line), for arrays that are rewritten whole after each reserve: a
+ * block that grows is a new one and its contents are NOT kept. */
+static inline int buffer_reserve_aligned(void **p, size_t *cap, size_t need, size_t elem, size_t align)
+{
+    if (need <= *cap)
+        return 1;
+    size_t c, bytes;
+    if (!size_add_ok(need, need / 2, &c))
+        c = need;
+    if (!size_mul_ok(c, elem, &bytes) && !size_mul_ok(c = need, elem, &bytes))
+        return 0;
+    void *q = aligned_alloc(align, bytes); /* bytes is a multiple of align: elem is */
+    if (!q)
+        return 0;
+    free(*p);
+    *p = q;
+    *cap = c;
+    return 1;
+}
+
 #endif

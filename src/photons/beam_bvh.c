@@ -510,17 +510,9 @@ static ptpb_status sort_beams(struct beam_bvh *t, size_t n, int threads)
             if (t->remap[b] < 0)
                 t->remap[b] = (int)m++;
         }
-    if (m > t->cap_beams) { /* aligned (no realloc: every copy is rewritten below) */
-        size_t cap = m + m / 2, bytes;
-        if (!size_mul_ok(cap, sizeof *t->beams, &bytes))
-            return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
-        void *q = aligned_alloc(_Alignof(struct beam_bvh_beam), bytes);
-        if (!q)
-            return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
-        free(t->beams);
-        t->beams = q;
-        t->cap_beams = cap;
-    }
+    if (!buffer_reserve_aligned((void **)&t->beams, &t->cap_beams, m, sizeof *t->beams,
+                                _Alignof(struct beam_bvh_beam)))
+        return error_set(PTPB_ERR_MEMORY, "out of memory building the BVH over %zu photon beams", n);
     /* each loop below writes each target once: in parallel */
     long nb = (long)n, np = (long)t->n_pieces, npk = (long)t->n_packets;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1)
