@@ -7,24 +7,32 @@
 
 #include "core/checked.h"
 
-/* Grow *p (an array of *cap elements of elem bytes) to hold at least need elements: to
- * 1.5 times its capacity, at least need and at least min_cap; a block that is big enough
- * is kept. Returns 0, with the block unchanged, if out of memory or if the byte count
- * overflows size_t (core/checked.h). */
-static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem, size_t min_cap)
+/* The element count a block of *cap elements grows to when it must hold need (> *cap):
+ * 1.5 times its capacity, at least need and at least min_cap; 0 if the byte count
+ * (elem bytes each) overflows size_t even for need alone (core/checked.h). */
+static inline size_t buffer_grown_count(size_t cap, size_t need, size_t elem, size_t min_cap)
 {
-    if (need <= *cap)
-        return 1;
     size_t c, bytes;
-    if (!size_add_ok(*cap, *cap / 2, &c))
+    if (!size_add_ok(cap, cap / 2, &c))
         c = need;
     if (c < min_cap)
         c = min_cap;
     if (c < need)
         c = need;
     if (!size_mul_ok(c, elem, &bytes) && !size_mul_ok(c = need, elem, &bytes))
-        return 0; /* the size overflows: as out of memory */
-    void *q = realloc(*p, bytes);
+        return 0;
+    return c;
+}
+
+/* Grow *p (an array of *cap elements of elem bytes) to hold at least need elements
+ * (buffer_grown_count); a block that is big enough is kept. Returns 0, with the block
+ * unchanged, if out of memory or if the byte count overflows. */
+static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem, size_t min_cap)
+{
+    if (need <= *cap)
+        return 1;
+    size_t c = buffer_grown_count(*cap, need, elem, min_cap);
+    void *q = c ? realloc(*p, c * elem) : NULL;
     if (!q)
         return 0;
     *p = q;
@@ -32,19 +40,15 @@ static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem
     return 1;
 }
 
-/* Like buffer_reserve for a block aligned to `align` bytes (a power of two that divides
- * elem, e.g. a cache line), for arrays that are rewritten whole after each reserve: a
- * block that grows is a new one and its contents are NOT kept. */
+/* Like buffer_reserve (min_cap 0) for a block aligned to `align` bytes (a power of two
+ * that divides elem, e.g. a cache line), for arrays that are rewritten whole after each
+ * reserve: a block that grows is a new one and its contents are NOT kept. */
 static inline int buffer_reserve_aligned(void **p, size_t *cap, size_t need, size_t elem, size_t align)
 {
     if (need <= *cap)
         return 1;
-    size_t c, bytes;
-    if (!size_add_ok(need, need / 2, &c))
-        c = need;
-    if (!size_mul_ok(c, elem, &bytes) && !size_mul_ok(c = need, elem, &bytes))
-        return 0;
-    void *q = aligned_alloc(align, bytes); /* bytes is a multiple of align: elem is */
+    size_t c = buffer_grown_count(*cap, need, elem, 0);
+    void *q = c ? aligned_alloc(align, c * elem) : NULL; /* a multiple of align: elem is */
     if (!q)
         return 0;
     free(*p);
