@@ -7,6 +7,7 @@
  * single-precision tests) lose nothing; the values of 1D hits that the float test decided
  * alone (no double re-test) lie within R / 1000 of the exact ones. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -108,6 +109,8 @@ static void test_batch_equals_single(void)
         struct beam_bvh bvh;
         beam_bvh_init(&bvh);
         CHECK(beam_bvh_build(&bvh, beams, NB, 0.04, 2) == PTPB_OK);
+        /* the beam copies sit in whole cache lines (beam_bvh.h) */
+        CHECK(bvh.n_beams > 0 && (uintptr_t)bvh.beams % 64 == 0);
         for (int j = 0; j < NR; j++) {
             /* a full batch of neighbouring rays (an 8 x 8 fan, as a tile of camera rays),
              * a partial one (odd: the last pair is half empty), or 4 rays, in turn */
