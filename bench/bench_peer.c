@@ -116,7 +116,7 @@ int main(int argc, char **argv)
         ref_mean[k] = image_mean(reff, w, h, bins, at[k]);
     /* the cube with 1 and 2 threads, twice in turn (1, 2, 1, 2): the host's speed drifts,
      * so each count keeps its faster run and the scaling compares those */
-    double cube_s[2] = {INFINITY, INFINITY}, gate_s[2];
+    double cube_s[2] = {INFINITY, INFINITY};
     double schedule[5]; /* R_1, T_1, alpha, beta_R, beta_T as the render ran them */
     ptpb_film *seed1 = NULL; /* the 2-thread cube: the scene's seed 1 */
     for (int run = 0; run < 2; run++)
@@ -134,7 +134,6 @@ int main(int argc, char **argv)
     for (int threads = 1; threads <= 2; threads++) {
         ptpb_film *g;
         double t = cube_s[threads - 1], tg = render_seed(path, gate, 4, threads, 0, &g) / iterations;
-        gate_s[threads - 1] = tg;
         printf("peer threads=%d cube: %.3f s/iteration (the faster run); gate (1 bin at 8 ns): %.3f s/iteration "
                "(%.3f of the cube)\n",
                threads, t, tg, tg / t);
@@ -144,7 +143,6 @@ int main(int argc, char **argv)
         }
         ptpb_film_destroy(g);
     }
-    (void)gate_s;
     printf("peer scaling 1 -> 2 threads: %.2fx\n", cube_s[0] / cube_s[1]);
     /* the estimator's accuracy over seeds 1 .. n_seeds (the same for any thread count: the
      * render's random numbers depend on the indices only) */

@@ -35,7 +35,6 @@
 #include <float.h>
 #include <math.h>
 #include <omp.h>
-#include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -900,8 +899,6 @@ struct ray8 {
 };
 /* every field of struct ray4 is listed in RAY_FIELDS */
 _Static_assert(sizeof(struct ray8) == 2 * sizeof(struct ray4), "RAY_FIELDS names every field of struct ray4");
-_Static_assert(sizeof(struct beam_bvh_beam) == 192 && offsetof(struct beam_bvh_beam, b.o) == 128,
-               "a beam copy's hot fields fill its first two cache lines, o starts the third");
 AVX2_FN struct ray8 ray8_pair(const struct ray4 *a, const struct ray4 *b)
 {
     struct ray8 r;

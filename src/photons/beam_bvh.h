@@ -46,6 +46,8 @@ struct beam_bvh_beam {
     struct beam b;
     double e;
 };
+_Static_assert(sizeof(struct beam_bvh_beam) == 192 && offsetof(struct beam_bvh_beam, b.o) == 128,
+               "a beam copy's hot fields fill its first two cache lines, o starts the third");
 
 /* The binary build tree (scratch): node i covers pieces [lo, lo + n). */
 struct beam_bvh_node {
