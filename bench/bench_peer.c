@@ -131,9 +131,11 @@ int main(int argc, char **argv)
             else
                 ptpb_film_destroy(f);
         }
+    double gate_share[2] = {0, 0}; /* the gate's time per iteration over the cube's */
     for (int threads = 1; threads <= 2; threads++) {
         ptpb_film *g;
         double t = cube_s[threads - 1], tg = render_seed(path, gate, 4, threads, 0, &g) / iterations;
+        gate_share[threads - 1] = tg / t;
         printf("peer threads=%d cube: %.3f s/iteration (the faster run); gate (1 bin at 8 ns): %.3f s/iteration "
                "(%.3f of the cube)\n",
                threads, t, tg, tg / t);
@@ -167,8 +169,9 @@ int main(int argc, char **argv)
         printf(" (6, 8, 10 ns)\n");
         ptpb_film_destroy(f);
     }
+    double acc_m[3];
     for (int j = 0; j < 3; j++) {
-        double m = sum[j] / n_seeds;
+        double m = acc_m[j] = sum[j] / n_seeds;
         double sd = n_seeds > 1 ? sqrt(fmax(0.0, (sum2[j] - n_seeds * m * m) / (n_seeds - 1))) : 0.0;
         double se = sd / sqrt((double)n_seeds);
         printf("peer image mean at %d ns over %d seeds: %+.2f%% +- %.2f%% (standard error, %.1f of them from the exact "
@@ -209,6 +212,17 @@ int main(int argc, char **argv)
            peak, peak / held);
     if (csv)
         fprintf(csv, "peer_memory,%.1f,%.1f,%.4f\n", held, peak, peak / held);
+    /* issue 8's bars (must-shows 2 and 5), each with the figure it is read from */
+    printf("peer bars: 2 threads %.3f s/iteration <= 0.74: %s; 1 -> 2 threads %.2fx >= 1.8: %s; memory %.3f x <= 1.10: "
+           "%s; gate %.3f / %.3f of the cube (1 / 2 threads) <= 0.2: %s\n",
+           cube_s[1], cube_s[1] <= 0.74 ? "yes" : "NO", cube_s[0] / cube_s[1], cube_s[0] / cube_s[1] >= 1.8 ? "yes" : "NO",
+           peak / held, peak / held <= 1.10 ? "yes" : "NO", gate_share[0], gate_share[1],
+           gate_share[0] <= 0.2 && gate_share[1] <= 0.2 ? "yes" : "NO");
+    printf("peer bars: the %d-seed average at 6 / 8 / 10 ns %+.2f / %+.2f / %+.2f%% within 2 / 1 / 1%%: %s; single runs "
+           "within: %d, %d, %d of %d\n",
+           n_seeds, 100.0 * acc_m[0], 100.0 * acc_m[1], 100.0 * acc_m[2],
+           fabs(acc_m[0]) <= tol[0] && fabs(acc_m[1]) <= tol[1] && fabs(acc_m[2]) <= tol[2] ? "yes" : "NO", inside[0],
+           inside[1], inside[2], n_seeds);
     beam_bvh_fini(&bvh);
     photon_tracer_fini(&pt);
     if (csv)
