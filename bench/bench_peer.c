@@ -14,6 +14,8 @@
  * seed 1 is the scene's own, the 2-thread render above), with their average, its standard
  * error, one run's standard deviation, and the seed average's distance to the exact value
  * in standard errors: the estimator is centred on the exact value when that is small.
+ * Ends with two "peer bars" lines: each of issue 8's bars (time, scaling, memory, the gate's
+ * share, the seed average's accuracy) with the figure it is read from and yes / NO.
  * Usage: bench_peer [SCENE] [CSV] [ITERATIONS (16)] [SEEDS (8)] */
 #include <math.h>
 #include <stdio.h>
