@@ -11,13 +11,18 @@
  * the exponential footprint, or a temporal kernel), the paired difference gate - cube is
  * averaged over independent seeds and must be within 5 standard errors of zero. Cases:
  * warped and unwarped time, one bin and several bins, windows whose kernels reach in
- * from outside (the light that was lost when paths ended at c t_max). */
+ * from outside (the light that was lost when paths ended at c t_max). And the beams that
+ * cannot meet the window are not stored: with the window given to the photon tracer, an
+ * iteration's beams are exactly those of the same iteration traced without it that have
+ * a part in the window (time_window_part), in the same order. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
+#include "photons/photon_tracer.h"
+#include "photons/time_window.h"
 #include "physics_util.h"
 #include "ptpb.h"
 
@@ -138,8 +143,55 @@ static void check_case(const struct window_case *c, double t0, int n_bins)
     CHECK(fabs(mean) <= 5.0 * se + 1e-6 * level);
 }
 
+/* The photon tracer with and without the window (unwarped gate [6, 6.2) ns, T 0.3 ns):
+ * the same light paths, the stored beams filtered by time_window_part and nothing else. */
+static void check_stored_beams(void)
+{
+    struct window_case c = {"1d", "exponential", "box", 0.3, 1, 1};
+    char json[4096];
+    snprintf(json, sizeof json, scene_fmt, 1, 3000, c.kernel, c.footprint, c.T, c.tkernel, 6.0, 6.2, 1, "true");
+    ptpb_scene *s = phys_load(json, NULL, 0);
+    struct time_window win;
+    time_window_init(&win, s, 1, 6.0, 6.2, 1, c.T, 0);
+    struct photon_settings ps = {3000, 3, 5, 0, 0, 7, 6.2 + c.T, 0};
+    struct photon_tracer all, cut;
+    CHECK(photon_tracer_init(&all, s, &ps) == PTPB_OK);
+    CHECK(photon_tracer_init(&cut, s, &ps) == PTPB_OK);
+    cut.window = &win;
+    int missing = 0, extra = 0, kept = 0;
+    for (int it = 0; it < 3; it++) {
+        CHECK(photon_tracer_run(&all, s, it, 2) == PTPB_OK);
+        CHECK(photon_tracer_run(&cut, s, it, 1) == PTPB_OK);
+        size_t j = 0;
+        for (size_t i = 0; i < all.beams.n; i++) {
+            const struct beam *a = &all.beams.beams[i];
+            double s0, s1;
+            if (!time_window_part(&win, a->light, a->opl0, a->eta, a->length, &s0, &s1))
+                continue;
+            const struct beam *b = j < cut.beams.n ? &cut.beams.beams[j] : NULL;
+            if (!b || b->opl0 != a->opl0 || b->length != a->length || b->o.x != a->o.x || b->d.y != a->d.y ||
+                b->phi.g != a->phi.g)
+                missing++;
+            else
+                j++;
+        }
+        extra += (int)(cut.beams.n - j);
+        kept += (int)cut.beams.n;
+        printf("stored beams, iteration %d: %zu of %zu traced meet the window [6, 6.2) ns\n", it, cut.beams.n,
+               all.beams.n);
+        /* a short beam from the light reaches the gate's c (t_min - T) = 1.71 m with
+         * probability 36-62% per channel, and later beams start past it: many are dropped */
+        CHECK(cut.beams.n > 0 && cut.beams.n * 10 < all.beams.n * 9);
+    }
+    CHECK(missing == 0 && extra == 0 && kept > 0);
+    photon_tracer_fini(&all);
+    photon_tracer_fini(&cut);
+    ptpb_scene_destroy(s);
+}
+
 int main(void)
 {
+    check_stored_beams();
     static const struct window_case exact[] = {
         {"1d", "exponential", "box", 0.0, 0, 1},          {"1d", "exponential", "box", 0.0, 1, 1},
         {"1d", "exponential", "box", 0.3, 0, 1},          {"1d", "exponential", "box", 0.3, 1, 1},

@@ -76,6 +76,7 @@ ptpb_status photon_tracer_init(struct photon_tracer *pt, const struct ptpb_scene
     photon_arena_init(&pt->photons);
     pt->n_chunks = (int)(((long long)set->paths + CHUNK_PATHS - 1) / CHUNK_PATHS); /* no int overflow */
     pt->n_lights = s->n_lights;
+    pt->window = NULL;
     size_t nc = pt->n_chunks > 0 ? (size_t)pt->n_chunks : 1;
     pt->chunks = calloc(nc, sizeof *pt->chunks);
     pt->photon_chunks = calloc(nc, sizeof *pt->photon_chunks);
@@ -193,6 +194,9 @@ static void store(const struct light_path *lp, const struct walk_path *w, vec3 o
 {
     struct tracer *t = lp->t;
     if (!(length > 0) && !(length == 0 && t->pt->set.points))
+        return;
+    double s0, s1; /* nothing it carries can land in the window: not stored */
+    if (t->pt->window && !time_window_part(t->pt->window, lp->light, w->opl, w->reg.eta, length, &s0, &s1))
         return;
     struct beam *b = beam_arena_push(t->out);
     if (!b) {

@@ -15,6 +15,7 @@
 
 #include "photons/beam.h"
 #include "photons/surface_photons.h"
+#include "photons/time_window.h"
 #include "ptpb.h"
 
 struct ptpb_scene;
@@ -42,6 +43,10 @@ struct photon_tracer {
     int n_chunks;
     double *t_limit_ns;         /* per light: latest emission-relative time that can be seen */
     int n_lights;
+    const struct time_window *window; /* NULL (init): every beam is stored; else only the
+                                       beams and photon points with a part that can land
+                                       in the window (time_window_part). Borrowed, set by
+                                       the caller, read during tracing. */
 };
 
 /* Borrowed scene; PTPB_ERR_MEMORY on failure (nothing to fini then). */

@@ -52,23 +52,29 @@ void time_window_set_bandwidth(struct time_window *w, double T_ns)
         w->camera_opl_hi = INFINITY;
 }
 
+int time_window_part(const struct time_window *w, int light, double opl0, double eta, double length, double *s0,
+                     double *s1)
+{
+    int l = light < w->n_lights ? light : w->n_lights - 1;
+    if (l < 0) { /* no lights, or a beam of none: all of it */
+        *s0 = 0.0;
+        *s1 = length;
+        return 1;
+    }
+    /* opl along the beam: opl0 + eta s */
+    double lo = (w->opl_lo[l] - opl0) / eta, hi = (w->opl_hi[l] - opl0) / eta;
+    *s0 = fmax(0.0, lo);
+    *s1 = fmin(length, hi);
+    return *s1 >= *s0;
+}
+
 int time_window_span(void *user, const struct beam *b, double *a, double *e)
 {
     const struct time_window *w = user;
-    int l = b->light < w->n_lights ? b->light : w->n_lights - 1;
-    if (l < 0)
-        return 1;
-    /* opl along the beam: opl0 + eta s, s in [0, length] */
-    double lo = (w->opl_lo[l] - b->opl0) / b->eta, hi = (w->opl_hi[l] - b->opl0) / b->eta;
-    double s0 = fmax(0.0, lo), s1 = fmin(b->length, hi);
-    if (!(s1 >= s0))
+    double s0, s1;
+    if (!time_window_part(w, b->light, b->opl0, b->eta, b->length, &s0, &s1))
         return 0;
-    if (w->whole_beams) {
-        *a = 0.0;
-        *e = b->length;
-    } else {
-        *a = s0;
-        *e = s1;
-    }
+    *a = w->whole_beams ? 0.0 : s0;
+    *e = w->whole_beams ? b->length : s1;
     return 1;
 }

@@ -37,8 +37,13 @@ void time_window_init(struct time_window *w, const struct ptpb_scene *s, int win
                       double t_max_ns, int unwarp, double T_ns, int whole_beams);
 /* The kernel's half-width changed (progressive T). */
 void time_window_set_bandwidth(struct time_window *w, double T_ns);
-/* beam_span_fn (photons/beam_bvh.h): the parameters [*a, *e] of beam b whose light opl
- * lies in [opl_lo, opl_hi]; 0 if none. */
+/* The parameters [*s0, *s1] (metres along it) of a beam of light `light` whose light opl
+ * runs opl0 + eta s, s in [0, length] (length 0: a photon point), that lie in [opl_lo,
+ * opl_hi]; 0 if none (nothing it carries can land in the window). */
+int time_window_part(const struct time_window *w, int light, double opl0, double eta, double length, double *s0,
+                     double *s1);
+/* beam_span_fn (photons/beam_bvh.h): time_window_part of beam b, or the whole beam where
+ * beams are kept whole (whole_beams); 0 if none. */
 int time_window_span(void *w, const struct beam *b, double *a, double *e);
 
 #endif
