@@ -3,7 +3,9 @@
 #ifndef PTPB_CORE_BUFFER_H
 #define PTPB_CORE_BUFFER_H
 
+#include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/checked.h"
 
@@ -40,6 +42,20 @@ static inline int buffer_reserve(void **p, size_t *cap, size_t need, size_t elem
     return 1;
 }
 
+/* A block of n elements of elem bytes aligned to `align` bytes (a power of two: e.g. a
+ * cache line, 64), its size rounded up to a multiple of align, zeroed if `zero`; NULL if
+ * out of memory or if the size overflows. Freed with free(). */
+static inline void *buffer_alloc_aligned(size_t n, size_t elem, size_t align, int zero)
+{
+    if (elem && n > (SIZE_MAX - (align - 1)) / elem)
+        return NULL;
+    size_t bytes = (n * elem + align - 1) / align * align;
+    void *q = aligned_alloc(align, bytes ? bytes : align);
+    if (q && zero)
+        memset(q, 0, bytes);
+    return q;
+}
+
 /* Like buffer_reserve (min_cap 0) for a block aligned to `align` bytes (a power of two
  * that divides elem, e.g. a cache line), for arrays that are rewritten whole after each
  * reserve: a block that grows is a new one and its contents are NOT kept. */
@@ -48,7 +64,7 @@ static inline int buffer_reserve_aligned(void **p, size_t *cap, size_t need, siz
     if (need <= *cap)
         return 1;
     size_t c = buffer_grown_count(*cap, need, elem, 0);
-    void *q = c ? aligned_alloc(align, c * elem) : NULL; /* a multiple of align: elem is */
+    void *q = c ? buffer_alloc_aligned(c, elem, align, 0) : NULL;
     if (!q)
         return 0;
     free(*p);

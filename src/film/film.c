@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/buffer.h"
 #include "core/checked.h"
 #include "core/status.h"
 #include "lights/light.h"
@@ -51,8 +52,11 @@ ptpb_status film_create(int width, int height, const struct transient_settings *
         return error_set(PTPB_ERR_MEMORY, "a %d x %d x %d film does not fit in memory (its size overflows)", width,
                          height, bins);
     }
-    f->sums = calloc(cube, sizeof(double));
-    f->steady = calloc(px * 3, sizeof(double));
+    /* on cache lines: a pixel's bins (200 bins: 4800 bytes) and an 8-pixel tile row of the
+     * steady image (192 bytes) fill whole lines, so threads on neighbouring tiles never
+     * write the same line */
+    f->sums = buffer_alloc_aligned(cube, sizeof(double), 64, 1);
+    f->steady = buffer_alloc_aligned(px * 3, sizeof(double), 64, 1);
     f->samples = calloc(px, sizeof(uint32_t));
     if (!f->sums || !f->steady || !f->samples) {
         int bins = f->bins;
@@ -331,9 +335,9 @@ ptpb_status ptpb_film_clone(const struct ptpb_film *src, struct ptpb_film **out)
         return error_set(PTPB_ERR_MEMORY, "out of memory copying the film");
     *f = *src;
     size_t px = (size_t)src->width * src->height, n = px * (size_t)src->bins * 3;
-    f->sums = src->sums ? malloc(n * sizeof(double)) : NULL;
+    f->sums = src->sums ? buffer_alloc_aligned(n, sizeof(double), 64, 0) : NULL;
     f->data = src->data ? malloc(n * sizeof(float)) : NULL;
-    f->steady = malloc(px * 3 * sizeof(double));
+    f->steady = buffer_alloc_aligned(px * 3, sizeof(double), 64, 0);
     f->samples = malloc(px * sizeof(uint32_t));
     if ((src->sums && !f->sums) || (src->data && !f->data) || !f->steady || !f->samples) {
         ptpb_film_destroy(f);
