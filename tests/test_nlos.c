@@ -11,7 +11,9 @@
  * and a confocal scan; the photon method (surface photons at the wall from the laser spot)
  * must match the path tracer on the same single capture, and on a confocal capture in fog
  * (each scan point with light paths of its own); first_and_last_legs shifts every
- * pixel's response by its two legs exactly; and a point off the wall is a scene error. */
+ * pixel's response by its two legs exactly; and a point off the wall is a scene error.
+ * An nlos camera gathers no beams, so its photon tracer stores none: the same light paths
+ * leave the same surface photons with it (photon_tracer.no_beams) as without. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +23,7 @@
 #include "core/units.h"
 #include "core/vec.h"
 #include "integrators/integrator.h"
+#include "photons/photon_tracer.h"
 #include "physics_util.h"
 
 #define RHO_W 0.7
@@ -223,6 +226,35 @@ static void photons(int quick, int fog)
     free(a), free(b);
 }
 
+/* The photon tracer of an nlos render in fog stores no beams (no_beams), and its light
+ * paths leave the same surface photons as when it stores them. */
+static void no_beams(void)
+{
+    char *j = scene_json_fog("single", "{\"type\": \"progressive_photon_beams\", \"max_bounces\": 3}", 1, 0, 1);
+    ptpb_scene *s = phys_load(j, NULL, 0);
+    struct photon_settings ps = {4000, 3, 5, 0, 1, 3, T_MAX, 0};
+    struct photon_tracer with, without;
+    CHECK(photon_tracer_init(&with, s, &ps) == PTPB_OK);
+    CHECK(photon_tracer_init(&without, s, &ps) == PTPB_OK);
+    without.no_beams = 1;
+    CHECK(photon_tracer_run(&with, s, 0, 2) == PTPB_OK);
+    CHECK(photon_tracer_run(&without, s, 0, 2) == PTPB_OK);
+    printf("nlos photon tracer: %zu beams and %zu surface photons stored; with no_beams %zu and %zu\n", with.beams.n,
+           with.photons.n, without.beams.n, without.photons.n);
+    CHECK(with.beams.n > 1000 && without.beams.n == 0);
+    int same = with.photons.n == without.photons.n && with.photons.n > 100;
+    for (size_t i = 0; same && i < with.photons.n; i++) {
+        const struct photon *a = &with.photons.photons[i], *b = &without.photons.photons[i];
+        same = a->p.x == b->p.x && a->p.y == b->p.y && a->p.z == b->p.z && a->phi.r == b->phi.r &&
+               a->phi.b == b->phi.b && a->opl0 == b->opl0 && a->events == b->events;
+    }
+    CHECK(same);
+    photon_tracer_fini(&with);
+    photon_tracer_fini(&without);
+    ptpb_scene_destroy(s);
+    free(j);
+}
+
 /* transient_bdpt (the sensor point as a delta camera, the laser spot as a Lambertian
  * point light): against the closed form for both scans in vacuum, and against the path
  * tracer in fog: single scan with first_and_last_legs, confocal from 1 ns on (a
@@ -323,6 +355,7 @@ int main(int argc, char **argv)
         bdpt(quick);
         return check_summary("test_nlos");
     }
+    no_beams();
     closed_form(quick);
     legs();
     photons(quick, 0);

@@ -409,6 +409,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     if ((st = photon_tracer_init(&pt, s, &ps)) != PTPB_OK)
         return st;
     pt.window = &win; /* beams that cannot meet the window are not stored */
+    pt.no_beams = s->camera.nlos != NULL; /* nor any where no camera segment gathers them */
     struct beam_bvh bvh;
     beam_bvh_init(&bvh);
     struct photon_grid grid;

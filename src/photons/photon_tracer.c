@@ -77,6 +77,7 @@ ptpb_status photon_tracer_init(struct photon_tracer *pt, const struct ptpb_scene
     pt->n_chunks = (int)(((long long)set->paths + CHUNK_PATHS - 1) / CHUNK_PATHS); /* no int overflow */
     pt->n_lights = s->n_lights;
     pt->window = NULL;
+    pt->no_beams = 0;
     size_t nc = pt->n_chunks > 0 ? (size_t)pt->n_chunks : 1;
     pt->chunks = calloc(nc, sizeof *pt->chunks);
     pt->photon_chunks = calloc(nc, sizeof *pt->photon_chunks);
@@ -193,7 +194,7 @@ static int emit(struct tracer *t, struct light_path *lp)
 static void store(const struct light_path *lp, const struct walk_path *w, vec3 o, double length)
 {
     struct tracer *t = lp->t;
-    if (!(length > 0) && !(length == 0 && t->pt->set.points))
+    if (t->pt->no_beams || (!(length > 0) && !(length == 0 && t->pt->set.points)))
         return;
     double s0, s1; /* nothing it carries can land in the window: not stored */
     if (t->pt->window && !time_window_part(t->pt->window, lp->light, w->opl, w->reg.eta, length, &s0, &s1))

@@ -47,6 +47,9 @@ struct photon_tracer {
                                        beams and photon points with a part that can land
                                        in the window (time_window_part). Borrowed, set by
                                        the caller, read during tracing. */
+    int no_beams;               /* 0 (init); 1: light paths store no beams or photon points,
+                                   only surface photons (a camera that gathers none: the
+                                   nlos camera, whose path is its wall point) */
 };
 
 /* Borrowed scene; PTPB_ERR_MEMORY on failure (nothing to fini then). */
