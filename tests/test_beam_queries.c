@@ -3,7 +3,7 @@
  * queries, with the same values and in the same order per ray, for the 1D, chord and
  * point queries, in 4 lanes and (AVX2) in 8; beams limited
  * to spans (beam_bvh_build_spans) report exactly the brute-force hits whose closest point
- * on the beam lies inside the span; beams far from the origin (float rounding of the
+ * on the beam lies inside the span, and chords clipped to the span; beams far from the origin (float rounding of the
  * single-precision tests) lose nothing; the values of 1D hits that the float test decided
  * alone (no double re-test) lie within R / 1000 of the exact ones. */
 #include <math.h>
@@ -193,6 +193,88 @@ static void test_spans_and_far(void)
             }
 }
 
+/* A chord hit's beam and its ends on the ray. */
+struct chords {
+    int n;
+    int index[MAX_HITS];
+    double lo[MAX_HITS], hi[MAX_HITS];
+};
+
+static void record_chord(void *ctx, const struct beam_hit *h)
+{
+    struct chords *r = ctx;
+    if (r->n < MAX_HITS) {
+        r->index[r->n] = h->index;
+        r->lo[r->n] = h->s_lo;
+        r->hi[r->n] = h->s_hi;
+    }
+    r->n++;
+}
+
+/* Brute force: the chord of q through the cylinder of radius R around beam parameters
+ * [a, e] of b; 0 if empty. */
+static int brute_chord(const struct beam *b, const struct beam_query *q, double R, double a, double e, double *lo,
+                       double *hi)
+{
+    vec3 dd = v3_sub(b->o, q->o), c = v3_cross(q->d, b->d);
+    double sin2 = v3_length2(c), cw = v3_dot(q->d, b->d), dw = v3_dot(dd, q->d), db = v3_dot(dd, b->d);
+    if (sin2 < 1e-12)
+        return 0;
+    double s_r = (dw - cw * db) / sin2, s_b = (cw * dw - db) / sin2, u = fabs(v3_dot(dd, c)) / sqrt(sin2);
+    if (u > R)
+        return 0;
+    double half = sqrt(R * R - u * u) / sqrt(sin2);
+    double s0 = s_r + (a - s_b) / cw, s1 = s_r + (e - s_b) / cw;
+    *lo = fmax(fmax(0.0, s_r - half), fmin(s0, s1));
+    *hi = fmin(fmin(q->s_max, s_r + half), fmax(s0, s1));
+    return *hi > *lo;
+}
+
+/* Chord queries over beams limited to spans (the 2D kernel with the exact footprint in a
+ * time window): each beam is reported once, exactly when the chord through the cylinder
+ * around its span is not empty, with that chord's ends (not the whole beam's). */
+static void test_chord_spans(void)
+{
+    static struct beam beams[NB];
+    static struct chords rec;
+    static int seen[NB];
+    rng r = rng_make(17, 3, 9);
+    make_beams(beams, 0, v3(0, 0, 0), &r);
+    const double R = 0.03;
+    struct beam_bvh bvh;
+    beam_bvh_init(&bvh);
+    CHECK(beam_bvh_build_spans(&bvh, beams, NB, R, 2, middle_half, beams) == PTPB_OK);
+    int mismatches = 0, found = 0, clipped = 0;
+    double worst = 0;
+    for (int j = 0; j < NR; j++) {
+        struct beam_query q = make_query(v3(0, 0, 0), BEAM_QUERY_CHORD, &r);
+        rec.n = 0;
+        beam_bvh_query(&bvh, &q, record_chord, &rec);
+        memset(seen, 0, sizeof seen);
+        for (int i = 0; i < rec.n && i < MAX_HITS; i++)
+            seen[rec.index[i]]++;
+        for (int i = 0; i < NB; i++) {
+            double a = 0, e = beams[i].length, lo = 0, hi = 0, wlo, whi;
+            int expect = middle_half(beams, &beams[i], &a, &e) && brute_chord(&beams[i], &q, R, a, e, &lo, &hi);
+            found += expect;
+            mismatches += seen[i] != expect;
+            /* the same chord over the whole beam is longer where the span cut it */
+            if (expect && brute_chord(&beams[i], &q, R, 0, beams[i].length, &wlo, &whi) && whi - wlo > hi - lo + 1e-9)
+                clipped++;
+            for (int k = 0; expect && k < rec.n && k < MAX_HITS; k++)
+                if (rec.index[k] == i)
+                    worst = fmax(worst, fmax(fabs(rec.lo[k] - lo), fabs(rec.hi[k] - hi)));
+        }
+    }
+    printf("chords over middle-half spans: %d brute-force chords over %d rays (%d shorter than over the whole "
+           "beam), %d mismatches, ends within %.2g m\n",
+           found, NR, clipped, mismatches, worst);
+    CHECK(found > 100 && clipped > 10);
+    CHECK(mismatches == 0);
+    CHECK(worst <= 1e-9);
+    beam_bvh_fini(&bvh);
+}
+
 /* 1D hits near the origin and 1 km from it: s_r, s_b, u within R / 1000 of the exact
  * double values, sin(theta) within 1e-6 relative; most hits near the origin take the
  * float values (they differ from the double ones in the last bits). */
@@ -306,5 +388,6 @@ int main(void)
     test_hit_values();
     test_parallel_build();
     test_spans_and_far();
+    test_chord_spans();
     return check_summary("test_beam_queries");
 }

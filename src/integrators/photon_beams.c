@@ -400,7 +400,7 @@ static ptpb_status render(struct ptpb_scene *s, struct ptpb_film *film, const st
     /* unwarped, the camera adds no time before its first diffuse vertex; after a final
      * gathering bounce it does, so then no lower cut (time_window.h) */
     time_window_init(&win, s, film->windowed, film->t_min_ns, film->t_max_ns, film->unwarp && !set->final_gathering,
-                     set->time_bandwidth, set->kernel->query == BEAM_QUERY_CHORD);
+                     set->time_bandwidth, !cut_chords);
     struct photon_settings ps = {set->photons, s->integrator.max_bounces, s->integrator.rr_depth, set->long_beams,
                                  set->surface_photons, film->seed,
                                  film->windowed && cut_chords ? film->t_max_ns + set->time_bandwidth : INFINITY,

@@ -650,20 +650,21 @@ static inline struct piece piece_of(const struct beam_bvh *t, int id)
     return p;
 }
 
-/* The chord of the ray segment through the beam segment's cylinder of radius R
- * (|x(s) - beam line| <= R and the projection s_b(s) = s_b + (s - s_r) cos in [0, L]);
+/* The chord of the ray segment through the cylinder of radius R around the beam's stored
+ * span [a, e] (the whole beam [0, L], or the part of it the build's span callback kept):
+ * |x(s) - beam line| <= R and the projection s_b(s) = s_b + (s - s_r) cos in [a, e];
  * 1 if it is not empty and its middle projects into this piece. */
 static int chord(const struct beam_bvh *t, const struct beam_query *q, const struct piece *p, struct beam_hit *h)
 {
     const struct beam *b = h->b;
     double half = sqrt(fmax(0.0, t->radius * t->radius - h->u * h->u)) / h->sin_theta;
     double lo = mx(0.0, h->s_r - half), hi = mn(q->s_max, h->s_r + half);
-    double c = v3_dot(q->d, b->d);
+    double c = v3_dot(q->d, b->d), a = p->c->a, e = p->c->e;
     if (c != 0) {
-        double s0 = h->s_r - h->s_b / c, s1 = h->s_r + (b->length - h->s_b) / c;
+        double s0 = h->s_r + (a - h->s_b) / c, s1 = h->s_r + (e - h->s_b) / c;
         lo = mx(lo, mn(s0, s1));
         hi = mn(hi, mx(s0, s1));
-    } else if (!(h->s_b >= 0 && h->s_b <= b->length)) {
+    } else if (!(h->s_b >= a && h->s_b <= e)) {
         return 0;
     }
     if (!(hi > lo))

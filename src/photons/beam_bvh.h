@@ -100,7 +100,8 @@ typedef int (*beam_span_fn)(void *user, const struct beam *b, double *t0, double
  * BEAM_QUERY_1D    the closest points of the two lines, both inside their segments,
  *                  within R (beam x beam 1D);
  * BEAM_QUERY_CHORD the chord of the ray through the beam segment's cylinder of radius R,
- *                  clipped to the ray segment (beam x beam 2D);
+ *                  clipped to the ray segment and to the beam's span (the part the build's
+ *                  span callback kept: a chord beyond it is not reported) (beam x beam 2D);
  * BEAM_QUERY_POINT the beams are points (length 0: photon points at their origin): every
  *                  point within R of the ray segment, s_r its projection on the ray
  *                  (point x beam 2D, the beam radiance estimate). */

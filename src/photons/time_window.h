@@ -23,7 +23,8 @@ struct beam;
 struct time_window {
     double t_min_ns, t_max_ns;   /* the film's window (-/+INFINITY: none) */
     int lower;                   /* 1: the lower cut applies (see above) */
-    int whole_beams;             /* 1: a beam is kept or dropped whole (2D chords) */
+    int whole_beams;             /* 1: a beam is kept or dropped whole (2D chords with the
+                                    uniform footprint) */
     int n_lights;
     double first_ns[TIME_WINDOW_LIGHTS], last_ns[TIME_WINDOW_LIGHTS];
     double T_ns;                 /* the temporal kernel's half-width now */
