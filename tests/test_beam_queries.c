@@ -23,6 +23,7 @@ struct record {
     int n;
     int index[MAX_HITS];
     double s_r[MAX_HITS], s_b[MAX_HITS], u[MAX_HITS], sin_theta[MAX_HITS];
+    double s_lo[MAX_HITS], s_hi[MAX_HITS]; /* the chord's ends (chord queries) */
 };
 
 static void record_hit(void *ctx, const struct beam_hit *h)
@@ -34,6 +35,8 @@ static void record_hit(void *ctx, const struct beam_hit *h)
         r->s_b[r->n] = h->s_b;
         r->u[r->n] = h->u;
         r->sin_theta[r->n] = h->sin_theta;
+        r->s_lo[r->n] = h->s_lo;
+        r->s_hi[r->n] = h->s_hi;
     }
     r->n++;
 }
@@ -193,24 +196,6 @@ static void test_spans_and_far(void)
             }
 }
 
-/* A chord hit's beam and its ends on the ray. */
-struct chords {
-    int n;
-    int index[MAX_HITS];
-    double lo[MAX_HITS], hi[MAX_HITS];
-};
-
-static void record_chord(void *ctx, const struct beam_hit *h)
-{
-    struct chords *r = ctx;
-    if (r->n < MAX_HITS) {
-        r->index[r->n] = h->index;
-        r->lo[r->n] = h->s_lo;
-        r->hi[r->n] = h->s_hi;
-    }
-    r->n++;
-}
-
 /* Brute force: the chord of q through the cylinder of radius R around beam parameters
  * [a, e] of b; 0 if empty. */
 static int brute_chord(const struct beam *b, const struct beam_query *q, double R, double a, double e, double *lo,
@@ -236,7 +221,7 @@ static int brute_chord(const struct beam *b, const struct beam_query *q, double 
 static void test_chord_spans(void)
 {
     static struct beam beams[NB];
-    static struct chords rec;
+    static struct record rec;
     static int seen[NB];
     rng r = rng_make(17, 3, 9);
     make_beams(beams, 0, v3(0, 0, 0), &r);
@@ -249,7 +234,7 @@ static void test_chord_spans(void)
     for (int j = 0; j < NR; j++) {
         struct beam_query q = make_query(v3(0, 0, 0), BEAM_QUERY_CHORD, &r);
         rec.n = 0;
-        beam_bvh_query(&bvh, &q, record_chord, &rec);
+        beam_bvh_query(&bvh, &q, record_hit, &rec);
         memset(seen, 0, sizeof seen);
         for (int i = 0; i < rec.n && i < MAX_HITS; i++)
             seen[rec.index[i]]++;
@@ -263,7 +248,7 @@ static void test_chord_spans(void)
                 clipped++;
             for (int k = 0; expect && k < rec.n && k < MAX_HITS; k++)
                 if (rec.index[k] == i)
-                    worst = fmax(worst, fmax(fabs(rec.lo[k] - lo), fabs(rec.hi[k] - hi)));
+                    worst = fmax(worst, fmax(fabs(rec.s_lo[k] - lo), fabs(rec.s_hi[k] - hi)));
         }
     }
     printf("chords over middle-half spans: %d brute-force chords over %d rays (%d shorter than over the whole "
