@@ -222,7 +222,7 @@ static void test_chord_spans(void)
 {
     static struct beam beams[NB];
     static struct record rec;
-    static int seen[NB];
+    static int seen[NB], where[NB]; /* times reported in this query, and where */
     rng r = rng_make(17, 3, 9);
     make_beams(beams, 0, v3(0, 0, 0), &r);
     const double R = 0.03;
@@ -236,8 +236,10 @@ static void test_chord_spans(void)
         rec.n = 0;
         beam_bvh_query(&bvh, &q, record_hit, &rec);
         memset(seen, 0, sizeof seen);
-        for (int i = 0; i < rec.n && i < MAX_HITS; i++)
-            seen[rec.index[i]]++;
+        for (int k = 0; k < rec.n && k < MAX_HITS; k++) {
+            seen[rec.index[k]]++;
+            where[rec.index[k]] = k;
+        }
         for (int i = 0; i < NB; i++) {
             double a = 0, e = beams[i].length, lo = 0, hi = 0, wlo, whi;
             int expect = middle_half(beams, &beams[i], &a, &e) && brute_chord(&beams[i], &q, R, a, e, &lo, &hi);
@@ -246,9 +248,10 @@ static void test_chord_spans(void)
             /* the same chord over the whole beam is longer where the span cut it */
             if (expect && brute_chord(&beams[i], &q, R, 0, beams[i].length, &wlo, &whi) && whi - wlo > hi - lo + 1e-9)
                 clipped++;
-            for (int k = 0; expect && k < rec.n && k < MAX_HITS; k++)
-                if (rec.index[k] == i)
-                    worst = fmax(worst, fmax(fabs(rec.s_lo[k] - lo), fabs(rec.s_hi[k] - hi)));
+            if (expect && seen[i]) {
+                int k = where[i];
+                worst = fmax(worst, fmax(fabs(rec.s_lo[k] - lo), fabs(rec.s_hi[k] - hi)));
+            }
         }
     }
     printf("chords over middle-half spans: %d brute-force chords over %d rays (%d shorter than over the whole "
@@ -256,6 +259,9 @@ static void test_chord_spans(void)
            found, NR, clipped, mismatches, worst);
     CHECK(found > 100 && clipped > 10);
     CHECK(mismatches == 0);
+    /* both sides compute the ends in double by slightly different formulas (a product by
+     * 1 / sin^2 against a division); a clipped end divides a difference of about 1e-16 m
+     * by cos(theta), so 1e-9 m covers |cos| down to 1e-7 (seen: under 1e-15 m) */
     CHECK(worst <= 1e-9);
     beam_bvh_fini(&bvh);
 }
